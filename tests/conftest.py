@@ -1,0 +1,67 @@
+"""Shared fixtures: the real benchmark data in ../shared (skipped when absent) and generators of
+small sequences written in the OTB and VOT layouts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared" / "data"
+
+
+def shared_path(*parts: str) -> Path:
+    """A path under ../shared/data, or skip the test with the reason."""
+    p = SHARED.joinpath(*parts)
+    if not p.exists():
+        pytest.skip(
+            f"real benchmark data not available: {p} is absent (../shared is not beside the checkout)"
+        )
+    return p
+
+
+@pytest.fixture
+def otb_root() -> Path:
+    return shared_path("otb")
+
+
+@pytest.fixture
+def vot_root() -> Path:
+    return shared_path("vot")
+
+
+@pytest.fixture
+def published() -> Path:
+    return shared_path("published")
+
+
+def write_images(
+    folder: Path, numbers: range, digits: int = 4, size: tuple[int, int] = (32, 24)
+) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    img = np.zeros((size[1], size[0], 3), np.uint8)
+    for n in numbers:
+        cv2.imwrite(str(folder / f"{n:0{digits}d}.jpg"), img)
+
+
+def write_otb_sequence(
+    root: Path,
+    name: str,
+    boxes: np.ndarray,
+    first_image: int = 1,
+    n_images: int | None = None,
+    sep: str = ",",
+    newline: str = "\n",
+    final_newline: bool = True,
+    digits: int = 4,
+    gt_name: str = "groundtruth_rect.txt",
+) -> Path:
+    seq = root / name
+    n_images = len(boxes) if n_images is None else n_images
+    write_images(seq / "img", range(first_image, first_image + n_images), digits)
+    text = newline.join(sep.join(f"{v:g}" for v in b) for b in boxes)
+    (seq / gt_name).write_text(text + (newline if final_newline else ""), newline="")
+    return seq

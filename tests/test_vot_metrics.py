@@ -1,0 +1,147 @@
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tosd_track.datasets.vot import regions_to_polygons
+from tosd_track.metrics.vot import Trajectory, eao_curve, evaluate_vot
+from tosd_track.results.vot import find_vot_results, read_vot_result, write_vot_result
+
+GT = np.array([[0, 0, 10, 10]] * 12, float)
+SIZE = (100, 100)
+A = 50 / 150  # IoU of [5, 0, 10, 10] with [0, 0, 10, 10]
+
+
+def _no_failure() -> Trajectory:
+    rows = [[1]] + [[0, 0, 10, 10]] * 9 + [[5, 0, 10, 10], [0, 0, 10, 10]]
+    return Trajectory.from_rows(rows)
+
+
+def _one_failure() -> Trajectory:
+    rows = [
+        [1],
+        *[[0, 0, 10, 10]] * 3,
+        [2],
+        [0],
+        [0],
+        [0],
+        [0],
+        [1],
+        [5, 0, 10, 10],
+        [0, 0, 10, 10],
+    ]
+    return Trajectory.from_rows(rows)
+
+
+def test_accuracy_burnin_and_failures() -> None:
+    s = evaluate_vot([[_no_failure()]], [GT], [SIZE], ["s"])
+    # frames 0-9 are the burn-in of the initialization at frame 0
+    assert s.accuracy == pytest.approx((A + 1) / 2)
+    assert s.failures == 0 and s.robustness == 0
+    f = evaluate_vot([[_one_failure()]], [GT], [SIZE], ["s"])
+    assert f.failures == 1 and f.robustness == pytest.approx(100 / 12)
+    # every region frame is within 10 frames of an initialization: nothing left, the toolkit says 0
+    assert f.accuracy == 0.0
+
+
+def test_eao_curve_by_hand() -> None:
+    t = _one_failure()
+    vot = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(1, 3))
+    # fragments [0,1,1,1] (failed) and [0, A, 1] (reached the end)
+    np.testing.assert_allclose(vot.eao_curve, [0, (1 + A) / 2, (1 + (A + 1) / 2) / 2, 1])
+    assert vot.eao == pytest.approx(np.mean([(1 + A) / 2, (1 + (A + 1) / 2) / 2, 1]))
+    vot24 = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(2, 4))
+    assert vot24.eao == pytest.approx(np.mean([(1 + (A + 1) / 2) / 2, 1]))
+    # pysot: one index off, curve[0] = 1, fragments run to the re-initialization
+    pys = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(2, 4), convention="pysot")
+    assert pys.eao_curve[0] == 1
+    assert pys.eao == pytest.approx(np.mean([(1 + A) / 2, (1 + (A + 1) / 2) / 2, 1]))
+    assert len(pys.eao_curve) == 10
+
+
+def test_eao_curve_weights() -> None:
+    curve = eao_curve([np.array([0, 1.0, 1.0]), np.array([0, 0.5])], [False, False], [1, 3])
+    np.testing.assert_allclose(curve[1], (1 * 1 + 3 * 0.5) / 4)
+    assert curve[2] == 1.0
+
+
+def test_accuracy_weighting_differs_between_conventions() -> None:
+    short = Trajectory.from_rows(
+        [[1]] + [[0, 0, 10, 10]] * 10 + [[5, 0, 10, 10]]
+    )  # after burn-in: 1, A
+    gt_long = np.array([[0, 0, 10, 10]] * 22, float)
+    long = Trajectory.from_rows([[1]] + [[0, 0, 10, 10]] * 21)  # 12 frames of 1.0
+    vot = evaluate_vot([[short], [long]], [GT, gt_long], [SIZE, SIZE], ["a", "b"])
+    assert vot.accuracy == pytest.approx(((1 + A) / 2 * 12 + 1.0 * 22) / 34)
+    pys = evaluate_vot(
+        [[short], [long]], [GT, gt_long], [SIZE, SIZE], ["a", "b"], convention="pysot"
+    )
+    assert pys.accuracy == pytest.approx((1 + A + 12 * 1.0) / 14)
+
+
+def test_length_mismatch(recwarn: pytest.WarningsRecorder) -> None:
+    t = _no_failure()
+    short = Trajectory(t.codes[:-1], t.regions[:-1])
+    ok = evaluate_vot([[t], [short]], [GT, GT], [SIZE, SIZE], ["a", "b"])
+    assert set(ok.sequences) == {"a"} and "b" in ok.skipped
+    assert "11 result lines for 12 ground-truth frames" in str(recwarn.pop(UserWarning).message)
+    pys = evaluate_vot([[t], [short]], [GT, GT], [SIZE, SIZE], ["a", "b"], convention="pysot")
+    assert pys.n_frames == 23
+
+
+def test_result_files_round_trip(tmp_path: Path) -> None:
+    t = _one_failure()
+    write_vot_result(tmp_path / "Trk", "seq", t, times=[0.01] * len(t))
+    (path,) = find_vot_results(tmp_path / "Trk", "seq")
+    assert path.name == "seq_001.txt"
+    assert path.read_text().splitlines()[:5] == [
+        "1",
+        "0.0000,0.0000,10.0000,10.0000",
+        *["0.0000,0.0000,10.0000,10.0000"] * 2,
+        "2",
+    ]
+    assert (path.parent / "seq_001_time.value").is_file()
+    back = read_vot_result(path)
+    np.testing.assert_array_equal(back.codes, t.codes)
+    s1 = evaluate_vot([[t]], [GT], [SIZE], interval=(1, 3))
+    s2 = evaluate_vot([[back]], [GT], [SIZE], interval=(1, 3))
+    assert (s1.eao, s1.accuracy, s1.failures) == (s2.eao, s2.accuracy, s2.failures)
+
+
+def test_float_codes_and_bad_lines(tmp_path: Path) -> None:
+    p = tmp_path / "x_001.txt"
+    p.write_text("1.0\n1,2,3,4\n2.0\n0\n")
+    assert read_vot_result(p).codes.tolist() == [1, -1, 2, 0]
+    p.write_text("1\n1,2,3\n")
+    with pytest.raises(ValueError, match=r"x_001\.txt:2: expected a code"):
+        read_vot_result(p)
+    p.write_text("1\n3\n")
+    with pytest.raises(ValueError, match=r"x_001\.txt:2: code must be 0, 1 or 2"):
+        read_vot_result(p)
+
+
+def test_published_siamban(published: Path) -> None:
+    """End to end on real files: SiamBAN's VOT2018 baseline against the pysot JSON."""
+    meta = json.loads((published / "VOT2018.json").read_text())
+    names = sorted(meta)
+    gts = [regions_to_polygons([np.array(r, float) for r in meta[n]["gt_rect"]]) for n in names]
+    sizes = [(meta[n]["width"], meta[n]["height"]) for n in names]
+    folder = published / "results" / "VOT2018" / "siamban"
+    runs = [[read_vot_result(p) for p in find_vot_results(folder, n)] for n in names]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        vot = evaluate_vot(runs, gts, sizes, names)
+    pys = evaluate_vot(runs, gts, sizes, names, convention="pysot")
+    for s in (vot, pys):
+        assert s.failures == 63 and s.n_frames == 21356
+        assert round(s.robustness, 4) == 0.2950
+    assert round(vot.failures_per_sequence, 4) == 1.2200
+    # Reference figures (published/SOURCES.md): vot EAO 0.3355, A 0.5854; pysot EAO 0.3406,
+    # A 0.5831. Our overlaps are exact areas where both toolkits rasterise to whole pixels,
+    # which inflates small regions; the measured gap stays below 0.01 (README).
+    assert abs(vot.eao - 0.3355) < 0.01 and abs(vot.accuracy - 0.5854) < 0.01
+    assert abs(pys.eao - 0.3406) < 0.01 and abs(pys.accuracy - 0.5831) < 0.01

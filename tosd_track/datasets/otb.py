@@ -1,0 +1,152 @@
+"""Reader for the OTB layout: ``<Seq>/img/0001.jpg ...`` and ``<Seq>/groundtruth_rect.txt``.
+
+Ground-truth boxes are taken as given (OTB annotated them in 1-based MATLAB pixels; pysot and
+got10k do not shift them and neither do we: see :mod:`tosd_track.regions`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DatasetError
+from .sequence import Sequence, read_image
+from .textio import parse_number_lines
+
+__all__ = ["OTB_SPANS", "FrameSpan", "load_otb", "load_otb_sequence"]
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
+_GT_MULTI = re.compile(r"groundtruth_rect\.(\d+)\.txt$", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class FrameSpan:
+    """The frames the official OTB configuration evaluates for one sequence.
+
+    ``start``/``end`` are 1-based image numbers (``end=None``: as far as the ground truth goes);
+    ``gt_from`` is the image number of the ground-truth file's first line.
+    """
+
+    start: int
+    end: int | None
+    gt_from: int
+
+
+# The official OTB-2015 start/end frames (the benchmark's configSeqs; the same as pysot's
+# OTB100.json and got10k's special cases). Keys are lower-case sequence names.
+OTB_SPANS: dict[str, FrameSpan] = {
+    "david": FrameSpan(start=300, end=770, gt_from=300),
+    "blurcar1": FrameSpan(start=247, end=None, gt_from=247),
+    "blurcar3": FrameSpan(start=3, end=None, gt_from=3),
+    "blurcar4": FrameSpan(start=18, end=None, gt_from=18),
+    "football1": FrameSpan(start=1, end=74, gt_from=1),
+    "freeman3": FrameSpan(start=1, end=460, gt_from=1),
+    "freeman4": FrameSpan(start=1, end=283, gt_from=1),
+    "diving": FrameSpan(start=1, end=215, gt_from=1),
+    "tiger1": FrameSpan(start=6, end=None, gt_from=1),
+}
+
+
+def _numbered_images(folder: Path) -> dict[int, Path]:
+    images: dict[int, Path] = {}
+    for p in folder.iterdir():
+        if p.suffix.lower() in IMAGE_SUFFIXES and p.stem.isdigit():
+            images[int(p.stem)] = p
+    return images
+
+
+def _read_boxes(path: Path) -> np.ndarray:
+    rows = parse_number_lines(path, DatasetError, lambda n: n == 4, "4 values x,y,w,h")
+    if not rows:
+        raise DatasetError(f"{path}: ground-truth file is empty")
+    return np.stack(rows)
+
+
+def _ground_truth_files(seq_dir: Path) -> list[tuple[str, Path]]:
+    """(name, gt file) pairs; multi-target folders give ``<Seq>-1``, ``<Seq>-2`` like pysot."""
+    single = seq_dir / "groundtruth_rect.txt"
+    multi = sorted(
+        (int(m.group(1)), p)
+        for p in seq_dir.iterdir()
+        if (m := _GT_MULTI.match(p.name)) is not None
+    )
+    if multi:
+        return [(f"{seq_dir.name}-{k}", p) for k, p in multi]
+    if single.is_file():
+        return [(seq_dir.name, single)]
+    return []
+
+
+def _read_attributes(seq_dir: Path) -> tuple[str, ...]:
+    path = seq_dir / "attrs.txt"
+    if not path.is_file():
+        return ()
+    text = path.read_text(encoding="utf-8", errors="replace")
+    return tuple(a.strip() for a in re.split(r"[,\s]+", text) if a.strip())
+
+
+def load_otb_sequence(seq_dir: str | Path) -> list[Sequence]:
+    """Load one OTB sequence folder (several sequences if it has several targets)."""
+    seq_dir = Path(seq_dir)
+    img_dir = seq_dir / "img"
+    if not img_dir.is_dir():
+        raise DatasetError(
+            f"{seq_dir}: no img/ folder (expected the OTB layout <Seq>/img/0001.jpg)"
+        )
+    gt_files = _ground_truth_files(seq_dir)
+    if not gt_files:
+        raise DatasetError(f"{seq_dir}: no groundtruth_rect.txt")
+    images = _numbered_images(img_dir)
+    if not images:
+        raise DatasetError(f"{img_dir}: no numbered images (0001.jpg ...)")
+    attributes = _read_attributes(seq_dir)
+    sequences = []
+    for name, gt_path in gt_files:
+        boxes = _read_boxes(gt_path)
+        span = OTB_SPANS.get(seq_dir.name.lower())
+        if span is None:
+            first = min(images)
+            span = FrameSpan(start=first, end=None, gt_from=first)
+        boxes = boxes[span.start - span.gt_from :]
+        if span.end is not None:
+            boxes = boxes[: span.end - span.start + 1]
+        numbers = range(span.start, span.start + len(boxes))
+        missing = [n for n in numbers if n not in images]
+        if missing:
+            n_img = sum(1 for n in images if n >= span.start)
+            raise DatasetError(
+                f"sequence {name}: {len(boxes)} ground-truth boxes ({gt_path.name}) but "
+                f"{n_img} images from frame {span.start}; first missing image number {missing[0]}"
+            )
+        if span.end is None and OTB_SPANS.get(seq_dir.name.lower()) is None:
+            n_img = sum(1 for n in images if n >= span.start)
+            if n_img != len(boxes):
+                raise DatasetError(
+                    f"sequence {name}: {len(boxes)} ground-truth boxes ({gt_path.name}) but "
+                    f"{n_img} images in {img_dir}"
+                )
+        frames = tuple(images[n] for n in numbers)
+        h, w = read_image(frames[0]).shape[:2]
+        sequences.append(
+            Sequence(name=name, frames=frames, boxes=boxes, size=(w, h), attributes=attributes)
+        )
+    return sequences
+
+
+def load_otb(root: str | Path) -> list[Sequence]:
+    """Load every OTB sequence under ``root`` (one folder per sequence), sorted by name."""
+    root = Path(root)
+    if not root.is_dir():
+        raise DatasetError(f"{root}: dataset folder not found")
+    seq_dirs = sorted(p for p in root.iterdir() if (p / "img").is_dir())
+    if not seq_dirs:
+        raise DatasetError(
+            f"{root}: no OTB sequences found (expected folders <Seq>/img/ with groundtruth_rect.txt)"
+        )
+    sequences: list[Sequence] = []
+    for d in seq_dirs:
+        sequences.extend(load_otb_sequence(d))
+    return sequences

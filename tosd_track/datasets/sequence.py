@@ -1,0 +1,75 @@
+"""The :class:`Sequence` type shared by every dataset reader."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import FrameError
+
+__all__ = ["Sequence", "read_image"]
+
+
+def read_image(path: Path) -> NDArray[np.uint8]:
+    """Read an image as H x W x 3 uint8 BGR (grey images are expanded to 3 channels)."""
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        if not path.exists():
+            raise FrameError(f"{path}: image file not found")
+        raise FrameError(f"{path}: cannot decode image")
+    return np.asarray(img, dtype=np.uint8)
+
+
+@dataclass(frozen=True, eq=False)
+class Sequence:
+    """One annotated video: frame paths (read lazily) and per-frame ground truth.
+
+    Attributes:
+        name: sequence name as the toolkits name it (``Jogging-1`` for OTB's second target files).
+        frames: one image path per annotated frame, in order.
+        boxes: ``(N, 4)`` float64 ground-truth boxes ``x, y, w, h`` (see :mod:`tosd_track.regions`);
+            NaN rows are unknown frames.
+        polygons: VOT only: ``(N, 2K)`` original polygons (rectangles converted to 4 corners).
+        tags: per-frame boolean tags (VOT ``*.tag``/``*.label`` files), each of length N.
+        attributes: sequence-level attributes (OTB ``IV``, ``OCC``... where known).
+        size: image ``(width, height)`` in pixels.
+        init_box: the box a tracker is initialised with (VOT: pysot's area-preserving box).
+    """
+
+    name: str
+    frames: tuple[Path, ...]
+    boxes: NDArray[np.float64]
+    size: tuple[int, int]
+    polygons: NDArray[np.float64] | None = None
+    tags: Mapping[str, NDArray[np.bool_]] = field(default_factory=dict)
+    attributes: tuple[str, ...] = ()
+    init_box: tuple[float, float, float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if len(self.frames) != len(self.boxes):
+            raise FrameError(
+                f"sequence {self.name}: {len(self.frames)} frames but "
+                f"{len(self.boxes)} ground-truth entries"
+            )
+        if self.init_box is None and len(self.boxes):
+            object.__setattr__(self, "init_box", tuple(float(v) for v in self.boxes[0]))
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def frame(self, index: int) -> NDArray[np.uint8]:
+        """Frame ``index`` (0-based) as H x W x 3 uint8 BGR."""
+        return read_image(self.frames[index])
+
+    def iter_frames(self) -> Iterator[NDArray[np.uint8]]:
+        """Decode the frames one at a time, in order (memory stays bounded)."""
+        for path in self.frames:
+            yield read_image(path)
+
+    def __repr__(self) -> str:
+        return f"Sequence({self.name!r}, {len(self)} frames, size={self.size})"

@@ -1,0 +1,86 @@
+"""One-pass results: ``<Tracker>/<Seq>.txt``, one ``x,y,w,h`` per line (pysot and got10k).
+
+got10k also writes per-frame times in ``<Tracker>/times/<Seq>_time.txt``; we write and read them
+there too.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..datasets.textio import parse_number_lines
+from ..errors import ResultFormatError
+
+__all__ = ["find_result_file", "read_otb_result", "read_times", "write_otb_result"]
+
+
+def _key(name: str) -> str:
+    return re.sub(r"[^0-9a-z]", "", name.lower())
+
+
+def find_result_file(folder: Path, seq_name: str, suffix: str = ".txt") -> Path | None:
+    """The result file for ``seq_name`` in ``folder``: exact name first, then a case- and
+    separator-insensitive match (``jogging_1.txt`` or ``human4-2.txt`` for ``Jogging-1``/``Human4-2``)."""
+    exact = folder / f"{seq_name}{suffix}"
+    if exact.is_file():
+        return exact
+    if not folder.is_dir():
+        return None
+    want = _key(seq_name)
+    for p in sorted(folder.iterdir()):
+        if p.name.endswith(suffix) and _key(p.name[: -len(suffix)]) == want and p.is_file():
+            return p
+    return None
+
+
+def read_otb_result(path: str | Path) -> NDArray[np.float64]:
+    """Boxes ``(N, 4)`` of a one-pass result file (comma, tab or space separated)."""
+    path = Path(path)
+    rows = parse_number_lines(path, ResultFormatError, lambda n: n == 4, "4 values x,y,w,h")
+    if not rows:
+        raise ResultFormatError(f"{path}: result file is empty")
+    return np.stack(rows)
+
+
+def read_times(path: str | Path) -> NDArray[np.float64] | None:
+    """Per-frame times in seconds from a got10k time file, or None if there is none."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    rows = parse_number_lines(path, ResultFormatError, lambda n: n == 1, "one time in seconds")
+    return np.array([r[0] for r in rows])
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (a reader never sees a partial file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_otb_result(
+    tracker_dir: str | Path, seq_name: str, boxes: ArrayLike, times: Sequence[float] | None = None
+) -> Path:
+    """Write ``<tracker_dir>/<seq_name>.txt`` (and ``times/<seq_name>_time.txt``) atomically."""
+    tracker_dir = Path(tracker_dir)
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    path = tracker_dir / f"{seq_name}.txt"
+    if times is not None:
+        atomic_write_text(
+            tracker_dir / "times" / f"{seq_name}_time.txt", "".join(f"{t:.6f}\n" for t in times)
+        )
+    atomic_write_text(path, "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in b))
+    return path

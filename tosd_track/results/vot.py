@@ -1,0 +1,78 @@
+"""Supervised VOT results: ``<Tracker>/baseline/<seq>/<seq>_001.txt`` (the VOT toolkit layout).
+
+Each line is a region (``x,y,w,h`` or a polygon) or a code: ``1`` initialization, ``2`` failure,
+``0`` skipped frame (``1.0``/``2.0`` are accepted). Times go to ``<seq>_001_time.value``, one value in
+seconds per line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..datasets.textio import parse_number_lines
+from ..errors import ResultFormatError
+from ..metrics.vot import REGION, Trajectory
+from .otb import atomic_write_text, find_result_file
+
+__all__ = ["read_vot_result", "vot_result_path", "write_vot_result"]
+
+
+def vot_result_path(tracker_dir: str | Path, seq_name: str, repetition: int = 1) -> Path:
+    return Path(tracker_dir) / "baseline" / seq_name / f"{seq_name}_{repetition:03d}.txt"
+
+
+def find_vot_results(tracker_dir: Path, seq_name: str) -> list[Path]:
+    """All repetitions' result files of one sequence (case/separator-insensitive folder match)."""
+    base = Path(tracker_dir) / "baseline"
+    folder = base / seq_name
+    if not folder.is_dir() and base.is_dir():
+        match = find_result_file(base, seq_name, suffix="")
+        folder = match if match is not None else folder
+    if not folder.is_dir():
+        return []
+    return sorted(
+        p for p in folder.iterdir() if p.suffix == ".txt" and p.stem.rsplit("_", 1)[-1].isdigit()
+    )
+
+
+def read_vot_result(path: str | Path) -> Trajectory:
+    """Read one supervised run."""
+    path = Path(path)
+    rows = parse_number_lines(
+        path,
+        ResultFormatError,
+        lambda n: n in (1, 4) or (n >= 6 and n % 2 == 0),
+        "a code 0/1/2, 4 values x,y,w,h or a polygon",
+    )
+    if not rows:
+        raise ResultFormatError(f"{path}: result file is empty")
+    for i, r in enumerate(rows, 1):
+        if len(r) == 1 and r[0] not in (0.0, 1.0, 2.0):
+            raise ResultFormatError(f"{path}:{i}: code must be 0, 1 or 2, got {r[0]:g}")
+    return Trajectory.from_rows(rows)
+
+
+def write_vot_result(
+    tracker_dir: str | Path,
+    seq_name: str,
+    trajectory: Trajectory,
+    times: Sequence[float] | None = None,
+    repetition: int = 1,
+) -> Path:
+    """Write one run (and its times) atomically in the VOT toolkit layout."""
+    path = vot_result_path(tracker_dir, seq_name, repetition)
+    lines = []
+    for code, region in zip(trajectory.codes, trajectory.regions, strict=True):
+        if code == REGION:
+            lines.append(",".join(f"{v:.4f}" for v in region if np.isfinite(v)) + "\n")
+        else:
+            lines.append(f"{int(code)}\n")
+    if times is not None:
+        atomic_write_text(
+            path.with_name(f"{path.stem}_time.value"), "".join(f"{t:.6f}\n" for t in times)
+        )
+    atomic_write_text(path, "".join(lines))
+    return path
