@@ -1,0 +1,101 @@
+"""One-pass benchmark of our configurations beside OpenCV peers, on an OTB folder.
+
+    python scripts/bench_tracking.py ../shared/data/otb --trackers tosd:fusion tosd:shape tosd:color cv:CSRT
+
+Runs every tracker on every sequence in one process, one thread (torch and OpenCV set to 1),
+times each init/update, and prints per-sequence SR / PR@20 / FPS and the overall table (SR and
+PR are means over sequences; FPS is the median of per-sequence speeds, as in the issue).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tosd_track.datasets import load_otb
+from tosd_track.metrics.ope import evaluate_ope
+from tosd_track.tracker import Tracker
+from trackers.opencv import OpenCVTracker
+
+
+def make(name: str) -> object:
+    kind, _, arg = name.partition(":")
+    return Tracker(arg) if kind == "tosd" else OpenCVTracker(arg)
+
+
+def run(tracker: object, seq) -> tuple[np.ndarray, float]:  # type: ignore[no-untyped-def]
+    boxes = np.zeros((len(seq), 4))
+    spent = 0.0
+    for i, frame in enumerate(seq.iter_frames()):
+        t0 = time.perf_counter()
+        if i == 0:
+            tracker.init(frame, seq.init_box)  # type: ignore[attr-defined]
+            boxes[0] = seq.init_box
+        else:
+            boxes[i] = tracker.update(frame).box  # type: ignore[attr-defined]
+        spent += time.perf_counter() - t0
+    return boxes, len(seq) / spent
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("data")
+    ap.add_argument(
+        "--trackers", nargs="+", default=["tosd:fusion", "tosd:shape", "tosd:color", "cv:CSRT"]
+    )
+    ap.add_argument("--sequences", nargs="*", default=None)
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+    seqs = [s for s in load_otb(args.data) if not args.sequences or s.name in args.sequences]
+    results: dict[str, dict[str, tuple[np.ndarray, float]]] = {}
+    for name in args.trackers:
+        results[name] = {}
+        for seq in seqs:
+            results[name][seq.name] = run(make(name), seq)
+            print(
+                f"  {name} {seq.name}: {results[name][seq.name][1]:.0f} fps",
+                file=sys.stderr,
+                flush=True,
+            )
+    scores = {
+        n: evaluate_ope(
+            [r[s.name][0] for s in seqs], [s.boxes for s in seqs], [s.name for s in seqs]
+        )
+        for n, r in results.items()
+    }
+    print("| sequence | " + " | ".join(f"{n} SR / PR / FPS" for n in args.trackers) + " |")
+    print("|---|" + "---|" * len(args.trackers))
+    for s in seqs:
+        cells = [
+            f"{scores[n].sequences[s.name].sr:.3f} / {scores[n].sequences[s.name].pr:.3f} / "
+            f"{results[n][s.name][1]:.0f}"
+            for n in args.trackers
+        ]
+        print(f"| {s.name} | " + " | ".join(cells) + " |")
+    print()
+    print("| tracker | SR (AUC) | PR@20 | median FPS |")
+    print("|---|---|---|---|")
+    for n in args.trackers:
+        fps = statistics.median(r[1] for r in results[n].values())
+        print(f"| {n} | {scores[n].sr:.3f} | {scores[n].pr:.3f} | {fps:.0f} |")
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"\npeak memory (max RSS of the process): {rss:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

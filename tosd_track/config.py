@@ -1,0 +1,166 @@
+"""Tracker configuration: one frozen dataclass, validated once when it is loaded.
+
+A configuration is named (``"fusion"``, ``"shape"``, ``"color"``: files in ``configs/``), a path
+to a TOML file, or a :class:`TrackerConfig`. Unknown keys are rejected with their names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["CONFIG_DIR", "TrackerConfig", "available_configs", "load_config"]
+
+CONFIG_DIR = Path(__file__).with_name("configs")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Every parameter of the tracker; see ``configs/fusion.toml`` for units and trade-offs."""
+
+    name: str = "fusion"
+    # working resolution
+    template_px: int = 40
+    search_factor: float = 2.2
+    max_search_factor: float = 5.0
+    # cues: weights of the dense proposal maps and of the candidate descriptors
+    w_color_map: float = 1.0
+    w_template_map: float = 1.0
+    w_motion: float = 0.3
+    w_shape: float = 0.4
+    w_color: float = 0.6
+    w_descriptor: float = 0.5
+    use_topology: bool = True
+    distractor_margin: float = 0.05
+    # candidates and segmentation
+    n_candidates: int = 5
+    superpixel_size: int = 8
+    mask_likelihood: float = 0.5
+    # descriptors
+    color_bins: tuple[int, int, int] = (16, 8, 4)
+    shape_radial_bins: int = 4
+    shape_angular_bins: int = 8
+    shape_points: int = 32
+    shape_neighbors: int = 3
+    shape_prune: float = 0.2
+    # motion
+    velocity_decay: float = 0.7
+    process_noise: float = 0.05
+    measurement_noise: float = 0.05
+    scale_noise: float = 0.01
+    # scale
+    scale_step: float = 1.04
+    scale_lr: float = 0.35
+    scale_penalty: float = 0.985
+    # model update and loss
+    color_lr: float = 0.04
+    template_lr: float = 0.015
+    update_threshold: float = 0.45
+    lost_threshold: float = 0.25
+    lost_growth: float = 0.25
+
+    def __post_init__(self) -> None:
+        positive = [
+            "template_px",
+            "search_factor",
+            "max_search_factor",
+            "n_candidates",
+            "superpixel_size",
+            "shape_radial_bins",
+            "shape_angular_bins",
+            "shape_points",
+            "scale_step",
+        ]
+        for k in positive:
+            v = getattr(self, k)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"config {self.name!r}: {k} must be a positive number, got {v!r}")
+        unit = [
+            "velocity_decay",
+            "color_lr",
+            "template_lr",
+            "scale_lr",
+            "mask_likelihood",
+            "update_threshold",
+            "lost_threshold",
+            "shape_prune",
+            "scale_penalty",
+        ]
+        for k in unit:
+            v = getattr(self, k)
+            if not (isinstance(v, int | float) and 0 <= v <= 1):
+                raise ConfigError(f"config {self.name!r}: {k} must be in [0, 1], got {v!r}")
+        for k in [
+            "w_color_map",
+            "w_template_map",
+            "w_motion",
+            "w_shape",
+            "w_color",
+            "w_descriptor",
+            "process_noise",
+            "measurement_noise",
+            "scale_noise",
+            "lost_growth",
+            "distractor_margin",
+        ]:
+            v = getattr(self, k)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"config {self.name!r}: {k} must be >= 0, got {v!r}")
+        if self.w_shape + self.w_color <= 0:
+            raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
+        if self.w_color_map + self.w_template_map <= 0:
+            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
+        if self.max_search_factor < self.search_factor:
+            raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
+        if len(self.color_bins) != 3 or any(int(b) < 1 for b in self.color_bins):
+            raise ConfigError(f"config {self.name!r}: color_bins must be 3 positive integers")
+
+    @classmethod
+    def from_mapping(cls, data: dict[str, Any], name: str, source: str) -> TrackerConfig:
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            raise ConfigError(f"{source}: unknown keys: {', '.join(unknown)}")
+        values = dict(data)
+        if "color_bins" in values:
+            values["color_bins"] = tuple(int(b) for b in values["color_bins"])
+        values.setdefault("name", name)
+        try:
+            return cls(**values)
+        except TypeError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
+
+
+def available_configs() -> list[str]:
+    return sorted(p.stem for p in CONFIG_DIR.glob("*.toml"))
+
+
+def load_config(config: str | Path | TrackerConfig) -> TrackerConfig:
+    """A configuration from a name in ``configs/``, a TOML path, or a config object."""
+    if isinstance(config, TrackerConfig):
+        return config
+    path = Path(config)
+    if not path.suffix:
+        path = CONFIG_DIR / f"{config}.toml"
+        if not path.is_file():
+            raise ConfigError(
+                f"unknown configuration {config!r}; known: {', '.join(available_configs())}"
+            )
+    if not path.is_file():
+        raise ConfigError(f"{path}: configuration file not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    return TrackerConfig.from_mapping(data, path.stem, str(path))

@@ -1,0 +1,81 @@
+"""Class-free segmentation of the search region into object candidates.
+
+The paper segments with FastSAM, whose weights cannot be downloaded here. The default segmenter
+needs no weights: SLIC superpixels (OpenCV contrib's ``ximgproc``, about 4 ms on a 100 x 100
+crop), which a candidate's window then groups into one object mask using the colour likelihood.
+A learned zero-shot segmenter plugs in through the :class:`Segmenter` protocol: anything that
+labels the pixels of a crop with region ids.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Segmenter", "SuperpixelSegmenter", "candidate_masks"]
+
+
+@runtime_checkable
+class Segmenter(Protocol):
+    """Labels an H x W x 3 uint8 BGR crop with region ids (H x W int32, ids from 0)."""
+
+    def segment(self, image: NDArray[np.uint8]) -> NDArray[np.int32]: ...
+
+
+class SuperpixelSegmenter:
+    """SLIC superpixels of about ``region_size`` pixels across (OpenCV ximgproc)."""
+
+    def __init__(self, region_size: int = 8, iterations: int = 2) -> None:
+        self.region_size = int(region_size)
+        self.iterations = int(iterations)
+
+    def segment(self, image: NDArray[np.uint8]) -> NDArray[np.int32]:
+        lab = cv2.cvtColor(image, cv2.COLOR_BGR2LAB)
+        slic = cv2.ximgproc.createSuperpixelSLIC(
+            lab, algorithm=cv2.ximgproc.SLICO, region_size=self.region_size
+        )
+        slic.iterate(self.iterations)
+        return np.asarray(slic.getLabels(), dtype=np.int32)
+
+
+def candidate_masks(
+    labels: NDArray[np.int32],
+    likelihood: NDArray[np.float32],
+    windows: NDArray[np.float64],
+    threshold: float,
+) -> NDArray[np.bool_]:
+    """Group superpixels into one object mask per candidate window.
+
+    A superpixel joins candidate ``k`` when at least half of it lies inside window ``k``
+    (``x, y, w, h`` in crop pixels) and its mean colour likelihood is at least ``threshold``;
+    when that leaves less than 15% of the window (a textureless or colourless target), every
+    superpixel mostly inside the window is taken. Returns ``(K, H, W)`` bool.
+    """
+    h, w = labels.shape
+    n_lab = int(labels.max()) + 1
+    flat = labels.ravel()
+    count = np.bincount(flat, minlength=n_lab).astype(np.float64)
+    mean_like = np.bincount(flat, weights=likelihood.ravel(), minlength=n_lab) / np.maximum(
+        count, 1
+    )
+    ys, xs = np.mgrid[0:h, 0:w]
+    k = len(windows)
+    x0, y0 = windows[:, 0, None, None], windows[:, 1, None, None]
+    inside = (
+        (xs[None] >= x0)
+        & (xs[None] < x0 + windows[:, 2, None, None])
+        & (ys[None] >= y0)
+        & (ys[None] < y0 + windows[:, 3, None, None])
+    )
+    # fraction of each superpixel inside each window: (K, n_lab)
+    ids = (np.arange(k)[:, None] * n_lab + flat[None, :])[inside.reshape(k, -1)]
+    frac = np.bincount(ids, minlength=k * n_lab).reshape(k, n_lab) / np.maximum(count, 1)
+    mostly = frac >= 0.5
+    chosen = mostly & (mean_like[None, :] >= threshold)
+    area = (chosen * count[None, :]).sum(axis=1)
+    small = area < 0.15 * windows[:, 2] * windows[:, 3]
+    chosen[small] = mostly[small]
+    return chosen[:, labels]
