@@ -24,7 +24,7 @@ def test_ruff() -> None:
     ruff = _tool("ruff")
     for args in (["check"], ["format", "--check"]):
         r = subprocess.run(
-            [ruff, *args, "tosd_track", "tests", "scripts"],
+            [ruff, *args, "tosd_track", "trackers", "tests", "scripts"],
             cwd=REPO,
             capture_output=True,
             text=True,

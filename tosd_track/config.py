@@ -40,7 +40,7 @@ class TrackerConfig:
     w_motion: float = 0.3
     w_shape: float = 0.4
     w_color: float = 0.6
-    w_descriptor: float = 0.5
+    w_descriptor: float = 0.3
     use_topology: bool = True
     distractor_margin: float = 0.05
     # candidates and segmentation
@@ -61,7 +61,7 @@ class TrackerConfig:
     scale_noise: float = 0.01
     # scale
     scale_step: float = 1.04
-    scale_lr: float = 0.35
+    scale_lr: float = 0.15
     scale_penalty: float = 0.985
     # model update and loss
     color_lr: float = 0.04

@@ -268,7 +268,7 @@ class Tracker:
         inner = cv2.boxFilter(like, -1, (tw, th), borderType=cv2.BORDER_CONSTANT)
         outer = cv2.boxFilter(like, -1, (2 * tw, 2 * th), borderType=cv2.BORDER_CONSTANT)
         ring = (4 * outer - inner) / 3
-        color = np.clip(inner - 0.5 * ring + 0.25, 0, 1)
+        color = np.clip(inner - 0.5 * ring, 0, 1)
         total = cfg.w_color_map * color
         if cfg.w_template_map > 0:
             g = grey.astype(np.float32)
@@ -321,7 +321,7 @@ class Tracker:
             )
         )
         color = (
-            color_descriptors(idx, masks, att, self._n_bins)
+            color_descriptors(idx, masks, att, self._n_bins, None if self._grey else cfg.color_bins)
             if cfg.w_color > 0
             else np.zeros((len(wins), 1))
         )

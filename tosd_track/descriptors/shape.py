@@ -41,7 +41,7 @@ def salient_points(
         if corners is not None:
             c = corners.reshape(-1, 2).astype(np.float64)
             pts.append(c)
-            wts.append(np.linspace(1.0, 0.6, len(c)))  # returned strongest first
+            wts.append(np.linspace(0.6, 0.3, len(c)))  # returned strongest first
         contours, _ = cv2.findContours(m8, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         if contours:
             cnt = max(contours, key=len).reshape(-1, 2).astype(np.float64)
@@ -49,7 +49,7 @@ def salient_points(
             if n_c > 0:
                 idx = np.linspace(0, len(cnt), n_c, endpoint=False).astype(int)
                 pts.append(cnt[idx])
-                wts.append(np.full(n_c, 0.5))
+                wts.append(np.full(n_c, 1.0))
     if not pts:
         return np.zeros((0, 2)), np.zeros(0)
     return np.concatenate(pts), np.concatenate(wts)
@@ -86,10 +86,16 @@ def shape_descriptors(
     theta = np.arctan2(d[..., 1], d[..., 0])
     # centre -> point edges: polar histogram, rotation removed by |FFT| along theta
     rb = np.clip((rn / 2.0 * radial_bins).astype(int), 0, radial_bins - 1)
-    tb = ((theta + np.pi) / (2 * np.pi) * angular_bins).astype(int) % angular_bins
-    ids = (np.arange(k)[:, None] * radial_bins + rb) * angular_bins + tb
+    # soft angular binning: each point splits its weight between the two nearest angular bins,
+    # so that a rotation by any angle (not only by whole bins) is close to a circular shift
+    tf = (theta + np.pi) / (2 * np.pi) * angular_bins - 0.5
+    t0 = np.floor(tf).astype(int)
+    frac = tf - t0
+    base = (np.arange(k)[:, None] * radial_bins + rb) * angular_bins
+    ids = np.concatenate([base + t0 % angular_bins, base + (t0 + 1) % angular_bins], axis=1)
+    wsoft = np.concatenate([weights * (1 - frac), weights * frac], axis=1)
     polar = np.bincount(
-        ids.ravel(), weights=weights.ravel(), minlength=k * radial_bins * angular_bins
+        ids.ravel(), weights=wsoft.ravel(), minlength=k * radial_bins * angular_bins
     )
     polar = polar.reshape(k, radial_bins, angular_bins) / wsum[:, :, None]
     polar_inv = np.abs(np.fft.rfft(polar, axis=2)).reshape(k, -1)
@@ -112,15 +118,24 @@ def shape_descriptors(
         dt = np.abs(np.angle(np.exp(1j * (tj - theta[:, :, None]))))
         dtb = np.clip(dt / np.pi * 4, 0, 3.999).astype(int)
         eid = (np.arange(k)[:, None, None] * 4 + dr) * 4 + dtb
-        pair = np.bincount(eid.ravel(), weights=rel.ravel(), minlength=k * 16).reshape(k, 16)
+        pair: NDArray[np.float64] = (
+            np.bincount(eid.ravel(), weights=rel.ravel(), minlength=k * 16)
+            .reshape(k, 16)
+            .astype(np.float64)
+        )
         pair = pair / np.maximum(pair.sum(axis=1, keepdims=True), 1e-12)
     else:
         pair = np.zeros((k, 16))
-    radial = (
-        np.stack([np.bincount(rb[i], weights=weights[i], minlength=radial_bins) for i in range(k)])
-        / wsum
-    )
-    desc = np.concatenate([polar_inv, 0.5 * pair, radial], axis=1)
+    # blocks: radial profile (the DC of the polar histogram), the angular harmonics relative to
+    # their magnitudes (the rotation-invariant layout), and the pruned point -> point relations
+    spec = polar_inv.reshape(k, radial_bins, -1)
+    radial = spec[:, :, 0]
+    harmonics = spec[:, :, 1:].reshape(k, -1)
+
+    def unit(a: NDArray[np.float64]) -> NDArray[np.float64]:
+        return a / np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-12)
+
+    desc = np.concatenate([0.3 * unit(radial), unit(harmonics), 0.3 * unit(pair)], axis=1)
     desc[(weights > 0).sum(axis=1) < 3] = 0.0
     norm = np.linalg.norm(desc, axis=1, keepdims=True)
     return desc / np.maximum(norm, 1e-12)

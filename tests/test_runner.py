@@ -1,0 +1,49 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tosd_track.datasets import Sequence, load_otb
+from tosd_track.metrics.vot import FAILURE, INIT, REGION, UNKNOWN
+from tosd_track.runner import run_ope, run_supervised
+from tosd_track.tracker import Tracker, TrackResult
+
+from .conftest import write_images
+
+
+class _Scripted:
+    """Returns the ground truth except on given frames, where it jumps away."""
+
+    def __init__(self, gt: np.ndarray, bad: set[int]) -> None:
+        self.gt, self.bad, self.i = gt, bad, 0
+
+    def init(self, frame: np.ndarray, box: tuple[float, float, float, float]) -> None:
+        self.i = int(np.flatnonzero((self.gt == box).all(axis=1))[0])
+
+    def update(self, frame: np.ndarray) -> TrackResult:
+        self.i += 1
+        b = self.gt[self.i] + (np.array([500, 500, 0, 0]) if self.i in self.bad else 0)
+        return TrackResult(tuple(b), 1.0, False, tuple(b))
+
+
+def _seq(tmp_path: Path, n: int = 20) -> Sequence:
+    write_images(tmp_path, range(1, n + 1), digits=8)
+    gt = np.array([[10 + i, 5, 8, 8] for i in range(n)], float)
+    return Sequence("s", tuple(sorted(tmp_path.glob("*.jpg"))), gt, (32, 24))
+
+
+def test_supervised_protocol(tmp_path: Path) -> None:
+    seq = _seq(tmp_path)
+    traj, times = run_supervised(_Scripted(seq.boxes, {4}), seq)
+    expected = [INIT, REGION, REGION, REGION, FAILURE, UNKNOWN, UNKNOWN, UNKNOWN, UNKNOWN, INIT]
+    assert traj.codes[:10].tolist() == expected
+    assert (traj.codes[10:] == REGION).all()
+    assert len(times) == 20 and (times >= 0).all()
+
+
+def test_ope_run_on_real_sequence(otb_root: Path) -> None:
+    seq = next(s for s in load_otb(otb_root) if s.name == "Crossing")
+    boxes, times = run_ope(Tracker("fusion"), seq)
+    assert boxes.shape == (len(seq), 4) and np.isfinite(boxes).all()
+    assert (boxes[0] == seq.boxes[0]).all() and len(times) == len(seq)

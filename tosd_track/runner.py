@@ -1,0 +1,93 @@
+"""Run a tracker over a sequence under the two protocols of the field.
+
+* one-pass evaluation (OTB): initialise on frame 0 with the ground truth, then update on every
+  frame;
+* supervised (VOT2018 baseline): when the overlap with the ground truth drops to zero the frame
+  is a failure (code 2), the tracker is re-initialised 5 frames later (code 1, the frames between
+  are code 0), and burn-in is left to the scorer.
+
+Any object with ``init(frame, box)`` and ``update(frame) -> result with .box`` can be run.
+Frames are decoded one at a time; the returned times are seconds per frame (init included).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .datasets import Sequence
+from .metrics.overlap import region_overlap
+from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
+from .regions import polygons_to_boxes_area
+
+__all__ = ["SingleTracker", "run_ope", "run_supervised"]
+
+
+class SingleTracker(Protocol):
+    def init(self, frame: NDArray[np.uint8], box: tuple[float, float, float, float]) -> None: ...
+
+    def update(self, frame: NDArray[np.uint8]) -> Any: ...
+
+
+def run_ope(
+    tracker: SingleTracker, seq: Sequence
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One-pass run: boxes ``(N, 4)`` and per-frame times ``(N,)`` in seconds."""
+    assert seq.init_box is not None
+    boxes = np.zeros((len(seq), 4))
+    times = np.zeros(len(seq))
+    for i, frame in enumerate(seq.iter_frames()):
+        t0 = time.perf_counter()
+        if i == 0:
+            tracker.init(frame, seq.init_box)
+            boxes[0] = seq.init_box
+        else:
+            boxes[i] = tracker.update(frame).box
+        times[i] = time.perf_counter() - t0
+    return boxes, times
+
+
+def _init_box(seq: Sequence, i: int) -> tuple[float, float, float, float] | None:
+    if seq.polygons is not None:
+        b = polygons_to_boxes_area(seq.polygons[i : i + 1])[0]
+    else:
+        b = seq.boxes[i]
+    if not np.isfinite(b).all() or b[2] <= 0 or b[3] <= 0:
+        return None
+    return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+
+
+def run_supervised(
+    tracker: SingleTracker, seq: Sequence, skip: int = 5
+) -> tuple[Trajectory, NDArray[np.float64]]:
+    """Supervised run with re-initialisation ``skip`` frames after each failure."""
+    n = len(seq)
+    codes = np.full(n, UNKNOWN, dtype=np.int8)
+    regions = np.full((n, 4), np.nan)
+    times = np.zeros(n)
+    gt = seq.polygons if seq.polygons is not None else seq.boxes
+    next_init = 0
+    tracking = False
+    for i, frame in enumerate(seq.iter_frames()):
+        t0 = time.perf_counter()
+        if not tracking and i >= next_init:
+            box = _init_box(seq, i)
+            if box is not None:  # an unknown ground-truth frame cannot initialise: try the next
+                tracker.init(frame, box)
+                codes[i] = INIT
+                tracking = True
+        elif tracking:
+            box = tracker.update(frame).box
+            ov = region_overlap(np.array([box]), gt[i : i + 1], seq.size)[0]
+            if ov == 0:  # NaN (unknown ground truth) is not a failure
+                codes[i] = FAILURE
+                tracking = False
+                next_init = i + skip
+            else:
+                codes[i] = REGION
+                regions[i] = box
+        times[i] = time.perf_counter() - t0
+    return Trajectory(codes, regions), times
