@@ -13,6 +13,7 @@ from .errors import (
     TosdError,
     TrackerStateError,
 )
+from .tracker import Tracker, TrackResult
 
 __version__ = "0.1.0"
 
@@ -23,6 +24,8 @@ __all__ = [
     "FrameError",
     "ResultFormatError",
     "TosdError",
+    "TrackResult",
+    "Tracker",
     "TrackerStateError",
     "__version__",
 ]
