@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import FrameError
+from ..errors import DatasetError, FrameError
 
 __all__ = ["Sequence", "read_image"]
 
@@ -52,7 +52,7 @@ class Sequence:
 
     def __post_init__(self) -> None:
         if len(self.frames) != len(self.boxes):
-            raise FrameError(
+            raise DatasetError(
                 f"sequence {self.name}: {len(self.frames)} frames but "
                 f"{len(self.boxes)} ground-truth entries"
             )
