@@ -165,7 +165,7 @@ class Tracker:
         self._tmpl = self._tmpl0.copy()
         like = self._likelihood(idx)
         labels = self.segmenter.segment(crop)
-        desc, _ = self._describe(crop, grey, idx, like, labels, np.array([win]))
+        desc, _ = self._describe(grey, idx, like, labels, np.array([win]))
         self._desc0 = desc[0]
         self._desc = desc[0].copy()
         self._ready = True
@@ -203,7 +203,7 @@ class Tracker:
             [[px - self._tw / 2, py - self._th / 2, self._tw, self._th] for px, py in peaks]
         )
         labels = self.segmenter.segment(crop)
-        desc, masks = self._describe(crop, grey, idx, like, labels, wins)
+        desc, masks = self._describe(grey, idx, like, labels, wins)
         sim = 0.5 * similarity(desc, self._desc0) + 0.5 * similarity(desc, self._desc)
         dense_at = np.array([total[int(py), int(px)] for px, py in peaks])
         score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
@@ -221,7 +221,7 @@ class Tracker:
         w, h = self._size0[0] * self._scale, self._size0[1] * self._scale
         box = (cx - w / 2, cy - h / 2, w, h)
         if conf >= cfg.update_threshold:
-            self._update_models(crop, grey, idx, wins, best, masks, desc[best], peaks, score)
+            self._update_models(grey, idx, wins, best, desc[best], score)
         # the chosen candidate's mask, resampled from working pixels onto the frame's box
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
         sub = masks[best, max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
@@ -298,7 +298,6 @@ class Tracker:
 
     def _describe(
         self,
-        crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
         like: NDArray[np.float32],
@@ -365,18 +364,16 @@ class Tracker:
 
     def _update_models(
         self,
-        crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
         wins: NDArray[np.float64],
         best: int,
-        masks: NDArray[np.bool_],
         desc: NDArray[np.float64],
-        peaks: list[tuple[int, int]],
         score: NDArray[np.float64],
     ) -> None:
+        """Learn from a confident frame: colour histograms, running template and descriptor."""
         cfg = self.config
-        inside = self._window_mask(crop.shape, wins[best])
+        inside = self._window_mask(grey.shape, wins[best])
         fg = np.bincount(idx[inside], minlength=self._n_bins).astype(np.float64)
         bg = np.bincount(idx[~inside], minlength=self._n_bins).astype(np.float64)
         if cfg.use_topology:
@@ -384,7 +381,7 @@ class Tracker:
             # counted once more as background, so the likelihood learns to tell them apart
             for k in range(len(wins)):
                 if k != best and score[k] > score[best] - cfg.distractor_margin:
-                    d = self._window_mask(crop.shape, wins[k]) & ~inside
+                    d = self._window_mask(grey.shape, wins[k]) & ~inside
                     bg += np.bincount(idx[d], minlength=self._n_bins)
         self._fg = (1 - cfg.color_lr) * self._fg + cfg.color_lr * fg / max(fg.sum(), 1)
         self._bg = (1 - cfg.color_lr) * self._bg + cfg.color_lr * bg / max(bg.sum(), 1)

@@ -13,11 +13,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import FrameError
-from .sequence import read_image
+from .sequence import IMAGE_SUFFIXES, read_image
 
 __all__ = ["FolderSource", "VideoSource", "open_frames"]
-
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp")
 
 
 class VideoSource:

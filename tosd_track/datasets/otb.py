@@ -13,12 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DatasetError
-from .sequence import Sequence, read_image
+from .sequence import IMAGE_SUFFIXES, Sequence, read_image
 from .textio import parse_number_lines
 
 __all__ = ["OTB_SPANS", "FrameSpan", "load_otb", "load_otb_sequence"]
 
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 _GT_MULTI = re.compile(r"groundtruth_rect\.(\d+)\.txt$", re.IGNORECASE)
 
 

@@ -12,7 +12,10 @@ from numpy.typing import NDArray
 
 from ..errors import DatasetError, FrameError
 
-__all__ = ["Sequence", "read_image"]
+__all__ = ["IMAGE_SUFFIXES", "Sequence", "read_image"]
+
+# image files the readers pick up (lower-case suffixes)
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp")
 
 
 def read_image(path: Path) -> NDArray[np.uint8]:

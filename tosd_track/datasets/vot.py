@@ -16,12 +16,10 @@ from numpy.typing import NDArray
 
 from ..errors import DatasetError
 from ..regions import boxes_to_polygons, polygons_to_boxes_area, polygons_to_boxes_minmax
-from .sequence import Sequence, read_image
+from .sequence import IMAGE_SUFFIXES, Sequence, read_image
 from .textio import parse_number_lines, read_lines
 
 __all__ = ["load_vot", "load_vot_sequence", "regions_to_polygons"]
-
-IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
 
 def _valid_region_count(n: int) -> bool:
