@@ -41,7 +41,7 @@ def main() -> None:
             trk = Tracker(arg) if kind == "tosd" else OpenCVTracker(arg)
             runs.append([run_supervised(trk, s)[0]])
         score = evaluate_vot(
-            runs, [s.polygons for s in seqs], [s.size for s in seqs], [s.name for s in seqs]
+            runs, [s.regions for s in seqs], [s.size for s in seqs], [s.name for s in seqs]
         )
         per = ", ".join(f"{k} {v.accuracy:.2f}/{v.failures:g}" for k, v in score.sequences.items())
         print(

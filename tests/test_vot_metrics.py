@@ -11,6 +11,8 @@ from tosd_track.datasets.vot import regions_to_polygons
 from tosd_track.metrics.vot import Trajectory, eao_curve, evaluate_vot
 from tosd_track.results.vot import find_vot_results, read_vot_result, write_vot_result
 
+# The protocol tests below use geometric overlaps (overlap="exact") so that their figures
+# are easy to derive by hand; tests/test_raster.py covers the toolkits' pixel counting.
 GT = np.array([[0, 0, 10, 10]] * 12, float)
 SIZE = (100, 100)
 A = 50 / 150  # IoU of [5, 0, 10, 10] with [0, 0, 10, 10]
@@ -38,11 +40,11 @@ def _one_failure() -> Trajectory:
 
 
 def test_accuracy_burnin_and_failures() -> None:
-    s = evaluate_vot([[_no_failure()]], [GT], [SIZE], ["s"])
+    s = evaluate_vot([[_no_failure()]], [GT], [SIZE], ["s"], overlap="exact")
     # frames 0-9 are the burn-in of the initialization at frame 0
     assert s.accuracy == pytest.approx((A + 1) / 2)
     assert s.failures == 0 and s.robustness == 0
-    f = evaluate_vot([[_one_failure()]], [GT], [SIZE], ["s"])
+    f = evaluate_vot([[_one_failure()]], [GT], [SIZE], ["s"], overlap="exact")
     assert f.failures == 1 and f.robustness == pytest.approx(100 / 12)
     # every region frame is within 10 frames of an initialization: nothing left, the toolkit says 0
     assert f.accuracy == 0.0
@@ -50,14 +52,16 @@ def test_accuracy_burnin_and_failures() -> None:
 
 def test_eao_curve_by_hand() -> None:
     t = _one_failure()
-    vot = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(1, 3))
+    vot = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(1, 3), overlap="exact")
     # fragments [0,1,1,1] (failed) and [0, A, 1] (reached the end)
     np.testing.assert_allclose(vot.eao_curve, [0, (1 + A) / 2, (1 + (A + 1) / 2) / 2, 1])
     assert vot.eao == pytest.approx(np.mean([(1 + A) / 2, (1 + (A + 1) / 2) / 2, 1]))
-    vot24 = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(2, 4))
+    vot24 = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(2, 4), overlap="exact")
     assert vot24.eao == pytest.approx(np.mean([(1 + (A + 1) / 2) / 2, 1]))
     # pysot: one index off, curve[0] = 1, fragments run to the re-initialization
-    pys = evaluate_vot([[t]], [GT], [SIZE], ["s"], interval=(2, 4), convention="pysot")
+    pys = evaluate_vot(
+        [[t]], [GT], [SIZE], ["s"], interval=(2, 4), convention="pysot", overlap="exact"
+    )
     assert pys.eao_curve[0] == 1
     assert pys.eao == pytest.approx(np.mean([(1 + A) / 2, (1 + (A + 1) / 2) / 2, 1]))
     assert len(pys.eao_curve) == 10
@@ -75,10 +79,15 @@ def test_accuracy_weighting_differs_between_conventions() -> None:
     )  # after burn-in: 1, A
     gt_long = np.array([[0, 0, 10, 10]] * 22, float)
     long = Trajectory.from_rows([[1]] + [[0, 0, 10, 10]] * 21)  # 12 frames of 1.0
-    vot = evaluate_vot([[short], [long]], [GT, gt_long], [SIZE, SIZE], ["a", "b"])
+    vot = evaluate_vot([[short], [long]], [GT, gt_long], [SIZE, SIZE], ["a", "b"], overlap="exact")
     assert vot.accuracy == pytest.approx(((1 + A) / 2 * 12 + 1.0 * 22) / 34)
     pys = evaluate_vot(
-        [[short], [long]], [GT, gt_long], [SIZE, SIZE], ["a", "b"], convention="pysot"
+        [[short], [long]],
+        [GT, gt_long],
+        [SIZE, SIZE],
+        ["a", "b"],
+        convention="pysot",
+        overlap="exact",
     )
     assert pys.accuracy == pytest.approx((1 + A + 12 * 1.0) / 14)
 
@@ -124,14 +133,24 @@ def test_float_codes_and_bad_lines(tmp_path: Path) -> None:
         read_vot_result(p)
 
 
-def test_published_siamban(published: Path) -> None:
-    """End to end on real files: SiamBAN's VOT2018 baseline against the pysot JSON."""
+def _published_runs(published: Path, tracker: str) -> tuple[list, list, list, list]:
     meta = json.loads((published / "VOT2018.json").read_text())
     names = sorted(meta)
-    gts = [regions_to_polygons([np.array(r, float) for r in meta[n]["gt_rect"]]) for n in names]
+    gts = []
+    for n in names:
+        rows = [np.array(r, float) for r in meta[n]["gt_rect"]]
+        # a sequence annotated with rectangles stays rectangles, as the toolkits read it
+        gts.append(np.stack(rows) if all(len(r) == 4 for r in rows) else regions_to_polygons(rows))
     sizes = [(meta[n]["width"], meta[n]["height"]) for n in names]
-    folder = published / "results" / "VOT2018" / "siamban"
+    folder = published / "results" / "VOT2018" / tracker
     runs = [[read_vot_result(p) for p in find_vot_results(folder, n)] for n in names]
+    return runs, gts, sizes, names
+
+
+def test_published_siamban(published: Path) -> None:
+    """End to end on real files: SiamBAN's VOT2018 baseline against the pysot JSON, with the
+    reference figures of published/SOURCES.md (vot-toolkit 0.9.0 and pysot)."""
+    runs, gts, sizes, names = _published_runs(published, "siamban")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         vot = evaluate_vot(runs, gts, sizes, names)
@@ -140,8 +159,18 @@ def test_published_siamban(published: Path) -> None:
         assert s.failures == 63 and s.n_frames == 21356
         assert round(s.robustness, 4) == 0.2950
     assert round(vot.failures_per_sequence, 4) == 1.2200
-    # Reference figures (published/SOURCES.md): vot EAO 0.3355, A 0.5854; pysot EAO 0.3406,
-    # A 0.5831. Our overlaps are exact areas where both toolkits rasterise to whole pixels,
-    # which inflates small regions; the measured gap stays below 0.01 (README).
-    assert abs(vot.eao - 0.3355) < 0.01 and abs(vot.accuracy - 0.5854) < 0.01
-    assert abs(pys.eao - 0.3406) < 0.01 and abs(pys.accuracy - 0.5831) < 0.01
+    assert abs(vot.eao - 0.335521) < 5e-6 and abs(vot.accuracy - 0.585390) < 5e-6
+    assert abs(pys.eao - 0.340612) < 5e-6 and abs(pys.accuracy - 0.583054) < 5e-6
+    # geometric areas instead of the toolkits' pixels: within 0.01 (README)
+    exact = evaluate_vot(runs, gts, sizes, names, overlap="exact")
+    assert 0 < vot.accuracy - exact.accuracy < 0.01
+
+
+def test_published_ocean_length_mismatches(published: Path) -> None:
+    runs, gts, sizes, names = _published_runs(published, "Ocean")
+    pys = evaluate_vot(runs, gts, sizes, names, convention="pysot")
+    assert pys.failures == 47 and pys.n_frames == 21355
+    assert abs(pys.eao - 0.384938) < 5e-6 and abs(pys.accuracy - 0.585906) < 5e-6
+    with pytest.warns(UserWarning, match=r"fish1: 436 result lines for 366 ground-truth frames"):
+        vot = evaluate_vot(runs, gts, sizes, names)
+    assert set(vot.skipped) == {"bag", "fish1"} and len(vot.sequences) == 58

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .datasets import Sequence
-from .metrics.overlap import region_overlap
+from .metrics.raster import raster_overlap
 from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
 from .regions import polygons_to_boxes_area
 
@@ -68,7 +68,7 @@ def run_supervised(
     codes = np.full(n, UNKNOWN, dtype=np.int8)
     regions = np.full((n, 4), np.nan)
     times = np.zeros(n)
-    gt = seq.polygons if seq.polygons is not None else seq.boxes
+    gt = seq.regions
     next_init = 0
     tracking = False
     for i, frame in enumerate(seq.iter_frames()):
@@ -81,8 +81,9 @@ def run_supervised(
                 tracking = True
         elif tracking:
             box = tracker.update(frame).box
-            ov = region_overlap(np.array([box]), gt[i : i + 1], seq.size)[0]
-            if ov == 0:  # NaN (unknown ground truth) is not a failure
+            # the VOT toolkit's own (pixel) overlap decides; NaN (unknown truth) is no failure
+            ov = raster_overlap(np.array([box]), gt[i : i + 1], seq.size, "vot")[0]
+            if ov == 0:
                 codes[i] = FAILURE
                 tracking = False
                 next_init = i + skip

@@ -80,7 +80,7 @@ def score_vot_results(
                 missing.setdefault(tdir.name, []).append(seq.name)
                 continue
             runs.append([read_vot_result(p) for p in files])
-            gts.append(seq.polygons if seq.polygons is not None else seq.boxes)
+            gts.append(seq.regions)
             sizes.append(seq.size)
             names.append(seq.name)
         if names:

@@ -37,7 +37,8 @@ class Sequence:
         frames: one image path per annotated frame, in order.
         boxes: ``(N, 4)`` float64 ground-truth boxes ``x, y, w, h`` (see :mod:`tosd_track.regions`);
             NaN rows are unknown frames.
-        polygons: VOT only: ``(N, 2K)`` original polygons (rectangles converted to 4 corners).
+        polygons: VOT only: ``(N, 2K)`` original polygons (rectangle lines among them converted
+            to 4 corners); None for a sequence annotated with rectangles only.
         tags: per-frame boolean tags (VOT ``*.tag``/``*.label`` files), each of length N.
         attributes: sequence-level attributes (OTB ``IV``, ``OCC``... where known).
         size: image ``(width, height)`` in pixels.
@@ -64,6 +65,11 @@ class Sequence:
 
     def __len__(self) -> int:
         return len(self.frames)
+
+    @property
+    def regions(self) -> NDArray[np.float64]:
+        """Ground truth as the VOT scorer takes it: polygons if any, else boxes."""
+        return self.polygons if self.polygons is not None else self.boxes
 
     def frame(self, index: int) -> NDArray[np.uint8]:
         """Frame ``index`` (0-based) as H x W x 3 uint8 BGR."""

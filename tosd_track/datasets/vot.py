@@ -97,11 +97,17 @@ def load_vot_sequence(seq_dir: str | Path) -> Sequence:
         raise DatasetError(
             f"sequence {seq_dir.name}: {len(frames)} frames but {len(rows)} ground-truth lines"
         )
-    polygons = regions_to_polygons(rows)
-    boxes = polygons_to_boxes_minmax(polygons)
+    # a sequence annotated only with rectangles keeps them as rectangles (the VOT toolkit's
+    # Rectangle regions, rasterised differently from polygons); otherwise everything is a polygon
+    rect_only = all(len(r) in (1, 4) for r in rows)
+    polygons = None if rect_only else regions_to_polygons(rows)
+    if polygons is None:
+        boxes = np.stack([r if len(r) == 4 else np.full(4, np.nan) for r in rows])
+    else:
+        boxes = polygons_to_boxes_minmax(polygons)
     first = rows[0]
-    if len(first) == 4:
-        init = tuple(float(v) for v in first)
+    if polygons is None or len(first) == 4:
+        init = tuple(float(v) for v in boxes[0])
     else:
         init = tuple(float(v) for v in polygons_to_boxes_area(polygons[:1])[0])
     h, w = read_image(frames[0]).shape[:2]

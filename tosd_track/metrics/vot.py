@@ -23,8 +23,8 @@ length mismatch   the sequence is not scored (a warning says so)      truncated 
 In both, ``robustness`` is ``100 * failures / frames`` (what pysot prints as "Robustness") and
 ``failures`` the total count (mean over repetitions); the VOT toolkit's own "R", the
 length-weighted mean number of failures per sequence, is ``failures_per_sequence``.
-Overlaps are exact polygon areas; the VOT toolkit rasterises to pixels (see the README for the
-measured difference).
+Overlaps are counted in pixels as each toolkit rasterises regions (:mod:`.raster`), so the
+figures are the toolkits' own; ``overlap="exact"`` uses geometric areas instead.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..datasets.vot import regions_to_polygons
 from .overlap import region_overlap
+from .raster import raster_overlap
 
 __all__ = [
     "FAILURE",
@@ -152,9 +153,69 @@ def _burnin_mask(codes: NDArray[np.int8], burnin: int) -> NDArray[np.bool_]:
     return np.cumsum(mark)[:n] > 0
 
 
-def _overlaps(traj: Trajectory, gt: FloatArray, bounds: tuple[float, float]) -> FloatArray:
+Overlap = Literal["raster", "exact"]
+
+
+def _overlaps(
+    regions: FloatArray,
+    gt: FloatArray,
+    bounds: ArrayLike,
+    convention: Convention,
+    overlap: Overlap,
+) -> FloatArray:
     """Per-frame overlaps (NaN on special frames and unknown ground truth)."""
-    return region_overlap(traj.regions, gt, bounds)
+    if overlap == "exact":
+        return region_overlap(regions, gt, bounds)
+    return raster_overlap(regions, gt, bounds, convention)
+
+
+def _reaches(regions: FloatArray, limit: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Frames whose region extends past ``limit`` = ``(w - 1, h - 1)`` per row."""
+    if regions.shape[1] == 4:
+        xs, ys = regions[:, [0, 2]].sum(axis=1), regions[:, [1, 3]].sum(axis=1)
+    else:
+        xs, ys = regions[:, 0::2].max(axis=1), regions[:, 1::2].max(axis=1)
+    with np.errstate(invalid="ignore"):
+        return (np.ceil(xs) > limit[:, 0]) | (np.ceil(ys) > limit[:, 1])
+
+
+def _batched_overlaps(
+    pairs: Sequence[tuple[FloatArray, FloatArray, tuple[float, float]]],
+    convention: Convention,
+    overlap: Overlap,
+) -> tuple[list[FloatArray], list[FloatArray]]:
+    """Overlaps of many (regions, ground truth, image size) pairs, one pass per region shape.
+
+    Returns the overlaps bounded by the image ``(w, h)`` and, for the pysot convention, its EAO
+    overlaps bounded by ``(w - 1, h - 1)``: that bound changes only the frames where a region
+    reaches past it, so only those are recomputed (for ``vot`` the second list is the first).
+    """
+    out: list[FloatArray] = [np.zeros(0)] * len(pairs)
+    out_eao: list[FloatArray] = [np.zeros(0)] * len(pairs)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, (r, g, _) in enumerate(pairs):
+        groups.setdefault((r.shape[1], g.shape[1]), []).append(i)
+    for members in groups.values():
+        regions = np.concatenate([pairs[i][0] for i in members])
+        gts = np.concatenate([pairs[i][1] for i in members])
+        sizes = np.concatenate(
+            [np.tile(np.asarray(pairs[i][2], float), (len(pairs[i][0]), 1)) for i in members]
+        )
+        ov = _overlaps(regions, gts, sizes, convention, overlap)
+        ov_eao = ov
+        if convention == "pysot":
+            ov_eao = ov.copy()
+            reach = _reaches(regions, sizes - 1) | _reaches(gts, sizes - 1)
+            if reach.any():
+                ov_eao[reach] = _overlaps(
+                    regions[reach], gts[reach], sizes[reach] - 1, convention, overlap
+                )
+        ends = np.cumsum([len(pairs[i][0]) for i in members])[:-1]
+        for i, part, part_eao in zip(
+            members, np.split(ov, ends), np.split(ov_eao, ends), strict=True
+        ):
+            out[i], out_eao[i] = part, part_eao
+    return out, out_eao
 
 
 def eao_curve(
@@ -242,6 +303,7 @@ def evaluate_vot(
     interval: tuple[int, int] = VOT2018_INTERVAL,
     burnin: int = 10,
     skipping: int = 5,
+    overlap: Overlap = "raster",
 ) -> VOTScore:
     """Score one tracker's supervised runs over a dataset.
 
@@ -256,6 +318,8 @@ def evaluate_vot(
         burnin: frames from each initialization excluded from accuracy.
         skipping: frames between a failure and the re-initialization (pysot EAO only; the VOT
             toolkit reads the initializations from the trajectory).
+        overlap: ``"raster"`` counts pixels exactly as the convention's toolkit does (its figures
+            to the last digit); ``"exact"`` uses geometric areas.
     """
     if convention not in ("vot", "pysot"):
         raise ValueError(f"unknown convention {convention!r}: expected 'vot' or 'pysot'")
@@ -267,6 +331,8 @@ def evaluate_vot(
     all_weights: list[float] = []
     pooled: list[FloatArray] = []
     pooled_len = 0
+    # which sequences are scored, and every run's overlaps in one batched pass
+    todo: list[tuple[str, Sequence[Trajectory], FloatArray, tuple[int, int]]] = []
     for name, runs, gt_raw, size in zip(names, trajectories, ground_truth, sizes, strict=True):
         gt = np.atleast_2d(np.asarray(gt_raw, dtype=np.float64))
         if not runs:
@@ -277,13 +343,22 @@ def evaluate_vot(
             skipped[name] = f"{bad[0]} result lines for {len(gt)} ground-truth frames"
             warnings.warn(f"sequence {name}: {skipped[name]}; not scored", stacklevel=2)
             continue
+        todo.append((name, runs, gt, size))
+    pairs = [
+        (t.regions[: min(len(t), len(gt))], gt[: min(len(t), len(gt))], size)
+        for _, runs, gt, size in todo
+        for t in runs
+    ]
+    ov_ar, ov_eao_all = _batched_overlaps(pairs, convention, overlap)
+    ovs, ovs_eao = iter(ov_ar), iter(ov_eao_all)
+    for name, runs, gt, _ in todo:
         accs, fails, seq_frags, seq_failed, seq_w, seq_ov = [], [], [], [], [], []
         for traj in runs:
             fails.append(len(traj.failures))
             n = min(len(traj), len(gt))
             t = Trajectory(traj.codes[:n], traj.regions[:n])
+            ov = next(ovs)
             if convention == "vot":
-                ov = _overlaps(t, gt[:n], size)
                 keep = (t.codes == REGION) & ~_burnin_mask(t.codes, burnin) & np.isfinite(ov)
                 accs.append(float(ov[keep].mean()) if keep.any() else 0.0)
                 f, d = _fragments_vot(t, ov)
@@ -291,10 +366,10 @@ def evaluate_vot(
                 seq_failed += d
                 seq_w += [1.0] * len(f)
             else:
-                ov = _overlaps(t, gt[:n], size)
-                ov[_burnin_mask(t.codes, burnin)] = np.nan
-                seq_ov.append(ov)
-                ov_eao = _overlaps(t, gt[:n], (size[0] - 1, size[1] - 1))
+                ov_eao = next(ovs_eao)
+                ov_acc = ov.copy()
+                ov_acc[_burnin_mask(t.codes, burnin)] = np.nan
+                seq_ov.append(ov_acc)
                 # failures beyond the ground truth still count (pysot reads every line)
                 f, d, w = _fragments_pysot(traj, ov_eao, len(gt), skipping)
                 seq_frags += f
