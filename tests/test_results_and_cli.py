@@ -59,7 +59,7 @@ def test_cli_score_otb(tmp_path: Path) -> None:
     write_otb_result(tmp_path / "res" / "Perfect", "Seq", gt)
     out = _cli("score", "otb", "--results", str(tmp_path / "res"), "--data", str(data), "--summary")
     assert out.returncode == 0, out.stderr
-    assert "| Perfect | 0.9524 | 1.0000 | 1.0000 | 1.0000 | 6 |" in out.stdout
+    assert "| Perfect | 0.9524 | 1.0000 | 1.0000 | 1.0000 | – | 1 | 6 |" in out.stdout
 
 
 def test_cli_errors_are_one_line(tmp_path: Path) -> None:

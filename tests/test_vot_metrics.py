@@ -171,6 +171,9 @@ def test_published_ocean_length_mismatches(published: Path) -> None:
     pys = evaluate_vot(runs, gts, sizes, names, convention="pysot")
     assert pys.failures == 47 and pys.n_frames == 21355
     assert abs(pys.eao - 0.384938) < 5e-6 and abs(pys.accuracy - 0.585906) < 5e-6
-    with pytest.warns(UserWarning, match=r"fish1: 436 result lines for 366 ground-truth frames"):
+    with pytest.warns(UserWarning) as caught:
         vot = evaluate_vot(runs, gts, sizes, names)
+    messages = [str(w.message) for w in caught]
+    assert any("bag: 195 result lines for 196 ground-truth frames" in m for m in messages)
+    assert any("fish1: 436 result lines for 366 ground-truth frames" in m for m in messages)
     assert set(vot.skipped) == {"bag", "fish1"} and len(vot.sequences) == 58

@@ -14,21 +14,28 @@ __all__ = ["main"]
 
 
 def _score(args: argparse.Namespace) -> int:
-    from .datasets import load_otb, load_vot
+    from .evaluate import score
     from .report import ope_table, vot_table
-    from .scoring import score_otb_results, score_vot_results
 
-    if args.kind == "otb":
-        res = score_otb_results(args.results, load_otb(args.data))
-        print(ope_table(res.scores, per_sequence=not args.summary))  # type: ignore[arg-type]
-    else:
-        res = score_vot_results(args.results, load_vot(args.data), convention=args.convention)
-        print(vot_table(res.scores))  # type: ignore[arg-type]
-    for tracker, seqs in res.missing.items():
+    report = score(
+        args.kind,
+        args.results,
+        data=args.data,
+        gt=args.gt,
+        convention=args.convention,
+        out=args.out,
+    )
+    table = ope_table if args.kind == "otb" else vot_table
+    print(table(report, per_sequence=not args.summary))
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
+    for name, t in report["trackers"].items():
         print(
-            f"warning: {tracker}: no results for {len(seqs)} sequences: {', '.join(seqs)}",
+            f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} sequences scored",
             file=sys.stderr,
         )
+    if args.out:
+        print(f"report written to {args.out}/report.json", file=sys.stderr)
     return 0
 
 
@@ -40,7 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sc.add_argument("kind", choices=["otb", "vot"])
     sc.add_argument("--results", required=True, help="folder with one sub-folder per tracker")
-    sc.add_argument("--data", required=True, help="dataset folder (OTB or VOT layout)")
+    sc.add_argument("--data", help="dataset folder (OTB or VOT layout), or the images of --gt")
+    sc.add_argument(
+        "--gt", help="pysot dataset JSON (OTB100.json, VOT2018.json...) as ground truth"
+    )
+    sc.add_argument("--out", help="folder for report.json, report.md and plots")
     sc.add_argument("--convention", choices=["vot", "pysot"], default="vot", help="VOT definitions")
     sc.add_argument("--summary", action="store_true", help="overall table only")
     sc.set_defaults(func=_score)

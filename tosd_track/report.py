@@ -1,53 +1,222 @@
-"""Markdown tables of scores."""
+"""Reports of scored results: ``report.json`` (versioned schema), Markdown tables and plots.
+
+``report.json`` (schema ``tosd-track-report``, version 1; the JSON Schema is
+``tosd_track/schemas/report-v1.schema.json``)::
+
+    {"schema": "tosd-track-report", "version": 1, "kind": "otb" | "vot",
+     "convention": "got10k" | "vot" | "pysot", "dataset": {"name", "sequences"},
+     "trackers": {NAME: {<figures>, "sequences": {SEQ: {<figures>}}, "attributes": {...},
+                         "sequences_scored", "missing": [SEQ], "not_scored": {SEQ: why}}},
+     "warnings": [str]}
+
+One-pass figures: ``sr`` (success AUC), ``pr`` (precision at 20 px), ``norm_pr`` (normalized
+precision at 0.2), ``sr50``, ``fps`` (or null), ``success_curve`` (21 values),
+``precision_curve`` (51), ``norm_precision_curve`` (51), ``n_frames``. VOT figures: ``eao``,
+``accuracy``, ``robustness`` (100 x failures / frames), ``failures``, ``failures_per_sequence``,
+``eao_curve`` (overall only), ``fps``, ``convention``, ``interval``, ``n_frames``.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import statistics
 from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
+from . import __version__
 from .metrics.ope import OPEScore
-from .metrics.vot import VOTScore
+from .metrics.vot import SequenceVOTScore, VOTScore
+from .results.otb import atomic_write_text
+from .scoring import ScoredSet
 
-__all__ = ["ope_table", "vot_table"]
+__all__ = [
+    "REPORT_SCHEMA",
+    "REPORT_VERSION",
+    "build_report",
+    "ope_table",
+    "vot_table",
+    "write_report",
+]
+
+REPORT_SCHEMA = "tosd-track-report"
+REPORT_VERSION = 1
 
 
-def ope_table(scores: Mapping[str, OPEScore], per_sequence: bool = True) -> str:
-    """Overall (and per-sequence) SR/AUC, SR@0.5, PR@20 and normalized precision."""
+def _num(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _ope_figures(s: OPEScore, fps: float | None) -> dict[str, Any]:
+    return {
+        "sr": s.sr,
+        "pr": s.pr,
+        "norm_pr": s.norm_pr,
+        "sr50": s.sr50,
+        "fps": _num(fps),
+        "success_curve": [float(v) for v in s.success_curve],
+        "precision_curve": [float(v) for v in s.precision_curve],
+        "norm_precision_curve": [float(v) for v in s.norm_precision_curve],
+        "n_frames": s.n_frames,
+    }
+
+
+def _vot_seq_figures(s: SequenceVOTScore, fps: float | None, convention: str) -> dict[str, Any]:
+    return {
+        "eao": _num(s.eao),
+        "accuracy": s.accuracy,
+        "robustness": _num(s.robustness),
+        "failures": s.failures,
+        "fps": _num(fps),
+        "convention": convention,
+        "n_frames": s.n_frames,
+    }
+
+
+def _overall_fps(per_seq: Mapping[str, float]) -> float | None:
+    # got10k: the mean of the per-sequence speeds over the sequences that have one
+    return float(statistics.fmean(per_seq.values())) if per_seq else None
+
+
+def build_report(scored: ScoredSet, dataset_name: str) -> dict[str, Any]:
+    """The report dictionary of a :class:`~tosd_track.scoring.ScoredSet` (see the module doc)."""
+    trackers: dict[str, Any] = {}
+    for name, score in scored.scores.items():
+        fps = scored.fps.get(name, {})
+        if isinstance(score, OPEScore):
+            entry = _ope_figures(score, _overall_fps(fps))
+            entry["sequences"] = {
+                q: _ope_figures(s, fps.get(q)) for q, s in score.sequences.items()
+            }
+            entry["attributes"] = {a: _ope_figures(s, None) for a, s in score.attributes.items()}
+        else:
+            assert isinstance(score, VOTScore)
+            entry = {
+                "eao": _num(score.eao),
+                "accuracy": score.accuracy,
+                "robustness": _num(score.robustness),
+                "failures": score.failures,
+                "failures_per_sequence": score.failures_per_sequence,
+                "eao_curve": [_num(float(v)) for v in score.eao_curve],
+                "fps": _num(_overall_fps(fps)),
+                "convention": score.convention,
+                "interval": list(score.interval),
+                "n_frames": score.n_frames,
+            }
+            entry["sequences"] = {
+                q: _vot_seq_figures(s, fps.get(q), score.convention)
+                for q, s in score.sequences.items()
+            }
+        entry["sequences_scored"] = len(entry["sequences"])
+        entry["missing"] = scored.missing.get(name, [])
+        entry["not_scored"] = scored.skipped.get(name, {})
+        trackers[name] = entry
+    return {
+        "schema": REPORT_SCHEMA,
+        "version": REPORT_VERSION,
+        "tosd_track": __version__,
+        "kind": scored.kind,
+        "convention": scored.convention,
+        "dataset": {"name": dataset_name, "sequences": scored.n_sequences},
+        "trackers": trackers,
+        "warnings": list(scored.warnings),
+    }
+
+
+def _fmt(v: float | None, digits: int = 4) -> str:
+    return "–" if v is None else f"{v:.{digits}f}"
+
+
+def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
+    """Markdown: overall SR/AUC, SR@0.5, PR@20, normalized precision, FPS; then per sequence."""
+    tr = report["trackers"]
     lines = [
-        "| tracker | SR (AUC) | SR@0.5 | PR@20 | norm. PR | frames |",
-        "|---|---|---|---|---|---|",
+        "| tracker | SR (AUC) | SR@0.5 | PR@20 | norm. PR | FPS | sequences | frames |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for name, s in scores.items():
+    for name, t in tr.items():
         lines.append(
-            f"| {name} | {s.sr:.4f} | {s.sr50:.4f} | {s.pr:.4f} | {s.norm_pr:.4f} | {s.n_frames} |"
+            f"| {name} | {t['sr']:.4f} | {t['sr50']:.4f} | {t['pr']:.4f} | {t['norm_pr']:.4f} | "
+            f"{_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} |"
         )
-    if per_sequence and scores:
-        seqs = list(next(iter(scores.values())).sequences)
-        names = list(scores)
+    if per_sequence and tr:
+        names = list(tr)
+        seqs = sorted({q for t in tr.values() for q in t["sequences"]})
         lines += [
             "",
-            "| sequence | " + " | ".join(f"{n} SR / PR" for n in names) + " |",
+            "| sequence | " + " | ".join(f"{n} SR / PR / FPS" for n in names) + " |",
             "|---|" + "---|" * len(names),
         ]
         for q in seqs:
             cells = []
             for n in names:
-                sq = scores[n].sequences.get(q)
-                cells.append(f"{sq.sr:.3f} / {sq.pr:.3f}" if sq else "–")
+                s = tr[n]["sequences"].get(q)
+                cells.append(f"{s['sr']:.3f} / {s['pr']:.3f} / {_fmt(s['fps'], 0)}" if s else "–")
+            lines.append(f"| {q} | " + " | ".join(cells) + " |")
+        attrs = sorted({a for t in tr.values() for a in t.get("attributes", {})})
+        if attrs:
+            lines += [
+                "",
+                "| attribute | " + " | ".join(f"{n} SR / PR" for n in names) + " |",
+                "|---|" + "---|" * len(names),
+            ]
+            for a in attrs:
+                cells = [
+                    f"{tr[n]['attributes'][a]['sr']:.3f} / {tr[n]['attributes'][a]['pr']:.3f}"
+                    if a in tr[n].get("attributes", {})
+                    else "–"
+                    for n in names
+                ]
+                lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
+    """Markdown: EAO, accuracy, robustness (100 x failures / frames), failures, FPS."""
+    tr = report["trackers"]
+    lines = [
+        "| tracker | EAO | accuracy | robustness | failures | FPS | sequences | frames | convention |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, t in tr.items():
+        lines.append(
+            f"| {name} | {_fmt(t['eao'])} | {t['accuracy']:.4f} | {_fmt(t['robustness'])} | "
+            f"{t['failures']:g} | {_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} | "
+            f"{t['convention']} |"
+        )
+    if per_sequence and tr:
+        names = list(tr)
+        seqs = sorted({q for t in tr.values() for q in t["sequences"]})
+        lines += [
+            "",
+            "| sequence | " + " | ".join(f"{n} A / failures" for n in names) + " |",
+            "|---|" + "---|" * len(names),
+        ]
+        for q in seqs:
+            cells = []
+            for n in names:
+                s = tr[n]["sequences"].get(q)
+                cells.append(f"{s['accuracy']:.3f} / {s['failures']:g}" if s else "–")
             lines.append(f"| {q} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def vot_table(scores: Mapping[str, VOTScore]) -> str:
-    """EAO, accuracy, robustness (100 x failures / frames) and failures."""
-    lines = [
-        "| tracker | EAO | accuracy | robustness | failures | frames | convention |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for name, s in scores.items():
-        lines.append(
-            f"| {name} | {s.eao:.4f} | {s.accuracy:.4f} | {s.robustness:.4f} | {s.failures:g} | "
-            f"{s.n_frames} | {s.convention} |"
-        )
-        for q, why in s.skipped.items():
-            lines.append(f"|  ↳ not scored: {q} ({why}) | | | | | | |")
-    return "\n".join(lines)
+def write_report(report: Mapping[str, Any], out_dir: str | Path, plots: bool = True) -> list[Path]:
+    """Write ``report.json``, ``report.md`` and the plots into ``out_dir``; returns the paths."""
+    from .plots import plot_eao, plot_ope
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "report.json", out / "report.md"]
+    atomic_write_text(paths[0], json.dumps(report, indent=2, allow_nan=False) + "\n")
+    table = ope_table(report) if report["kind"] == "otb" else vot_table(report)
+    warn = "".join(f"- {w}\n" for w in report["warnings"])
+    atomic_write_text(
+        paths[1],
+        f"# {report['dataset']['name']} ({report['kind']}, {report['convention']})\n\n"
+        f"{table}\n" + (f"\n## Warnings\n\n{warn}" if warn else ""),
+    )
+    if plots and report["trackers"]:
+        paths += plot_ope(report, out) if report["kind"] == "otb" else plot_eao(report, out)
+    return paths

@@ -1,32 +1,67 @@
 """Score result folders made by any toolkit against a dataset (readers -> results -> scorers).
 
-``results_dir`` holds one folder per tracker: ``<Tracker>/<Seq>.txt`` for one-pass (pysot,
-got10k) or ``<Tracker>/baseline/<seq>/<seq>_001.txt`` for supervised VOT results.
+``results_dir`` holds one folder per tracker: ``<Tracker>/<Seq>.txt`` for one-pass results
+(pysot, got10k; got10k's ``times/<Seq>_time.txt`` give the speed) or
+``<Tracker>/baseline/<seq>/<seq>_001.txt`` for supervised VOT results (``_time.value`` beside).
+
+Nothing is dropped silently: a tracker folder missing sequences is scored on what it has, and
+the missing ones are named; a one-pass result one line shorter or longer than the ground truth
+is scored on the common frames (as pysot truncates), a larger difference leaves the sequence out;
+both are reported.
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence as Seq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
+
+import numpy as np
 
 from .datasets import Sequence
 from .errors import ResultFormatError
 from .metrics.ope import OPEScore, evaluate_ope
 from .metrics.vot import Convention, VOTScore, evaluate_vot
-from .results.otb import find_result_file, read_otb_result
+from .results.otb import find_result_file, read_otb_result, read_times
 from .results.vot import find_vot_results, read_vot_result
 
-__all__ = ["ScoredSet", "score_otb_results", "score_vot_results", "tracker_dirs"]
+__all__ = ["ScoredSet", "fps_from_times", "score_otb_results", "score_vot_results", "tracker_dirs"]
 
 
 @dataclass(frozen=True)
 class ScoredSet:
-    """Scores of several trackers; ``missing[tracker]`` lists sequences without a result."""
+    """Scores of several trackers on one dataset.
 
+    Attributes:
+        kind: ``"otb"`` (one-pass) or ``"vot"`` (supervised).
+        scores: tracker name -> its scores.
+        missing: tracker name -> sequences it has no result for.
+        skipped: tracker name -> sequence -> why it was not scored.
+        fps: tracker name -> sequence -> frames per second, where times were recorded.
+        warnings: one line per thing the user should know.
+        convention: ``"got10k"`` for one-pass, ``"vot"`` or ``"pysot"`` for VOT.
+        n_sequences: sequences in the dataset.
+    """
+
+    kind: Literal["otb", "vot"]
     scores: dict[str, OPEScore | VOTScore]
-    missing: dict[str, list[str]]
+    missing: dict[str, list[str]] = field(default_factory=dict)
+    skipped: dict[str, dict[str, str]] = field(default_factory=dict)
+    fps: dict[str, dict[str, float]] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+    convention: str = "got10k"
+    n_sequences: int = 0
+
+
+def fps_from_times(times: np.ndarray | None) -> float | None:
+    """got10k's speed: the mean over frames of ``1 / time`` (frames with a time > 0)."""
+    if times is None:
+        return None
+    t = np.asarray(times, dtype=np.float64)
+    t = t[t > 0]
+    return float(np.mean(1.0 / t)) if len(t) else None
 
 
 def tracker_dirs(results_dir: Path) -> list[Path]:
@@ -38,29 +73,55 @@ def tracker_dirs(results_dir: Path) -> list[Path]:
     return dirs
 
 
+def _note(out: list[str], text: str) -> None:
+    out.append(text)
+    warnings.warn(text, stacklevel=3)
+
+
 def score_otb_results(results_dir: str | Path, sequences: Seq[Sequence]) -> ScoredSet:
     """One-pass scores of every tracker folder, on the sequences each has results for."""
-    scores: dict[str, OPEScore | VOTScore] = {}
-    missing: dict[str, list[str]] = {}
+    notes: list[str] = []
+    res = ScoredSet("otb", {}, warnings=notes, convention="got10k", n_sequences=len(sequences))
+    attrs = {s.name: s.attributes for s in sequences}
     for tdir in tracker_dirs(Path(results_dir)):
         preds, gts, names = [], [], []
+        name = tdir.name
         for seq in sequences:
             path = find_result_file(tdir, seq.name)
             if path is None:
-                missing.setdefault(tdir.name, []).append(seq.name)
+                res.missing.setdefault(name, []).append(seq.name)
                 continue
             boxes = read_otb_result(path)
-            if len(boxes) != len(seq):
-                raise ResultFormatError(
-                    f"{path}: {len(boxes)} boxes but sequence {seq.name} has {len(seq)} frames"
+            gt = seq.boxes
+            if len(boxes) != len(gt):
+                if abs(len(boxes) - len(gt)) > 1:
+                    why = f"{len(boxes)} result lines for {len(gt)} ground-truth frames"
+                    res.skipped.setdefault(name, {})[seq.name] = why
+                    _note(notes, f"{path}: {why}; sequence not scored")
+                    continue
+                _note(
+                    notes,
+                    f"{path}: {len(boxes)} result lines for {len(gt)} ground-truth frames; "
+                    "scored on the common frames",
                 )
+                common = min(len(boxes), len(gt))
+                boxes, gt = boxes[:common], gt[:common]
             preds.append(boxes)
-            gts.append(seq.boxes)
+            gts.append(gt)
             names.append(seq.name)
+            times = find_result_file(tdir / "times", seq.name, suffix="_time.txt")
+            fps = fps_from_times(read_times(times)) if times else None
+            if fps is not None:
+                res.fps.setdefault(name, {})[seq.name] = fps
+        if name in res.missing:
+            m = res.missing[name]
+            _note(
+                notes,
+                f"{name}: no results for {len(m)} of {len(sequences)} sequences: {', '.join(m)}",
+            )
         if names:
-            attrs = {s.name: s.attributes for s in sequences}
-            scores[tdir.name] = evaluate_ope(preds, gts, names, attrs)
-    return ScoredSet(scores, missing)
+            res.scores[name] = evaluate_ope(preds, gts, names, attrs)
+    return res
 
 
 def score_vot_results(
@@ -70,23 +131,54 @@ def score_vot_results(
     interval: tuple[int, int] = (100, 356),
 ) -> ScoredSet:
     """Supervised VOT scores of every tracker folder."""
-    scores: dict[str, OPEScore | VOTScore] = {}
-    missing: dict[str, list[str]] = {}
+    notes: list[str] = []
+    res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
     for tdir in tracker_dirs(Path(results_dir)):
-        runs, gts, sizes, names = [], [], [], []
+        runs, gts, sizes, names, paths = [], [], [], [], []
+        name = tdir.name
         for seq in sequences:
             files = find_vot_results(tdir, seq.name)
             if not files:
-                missing.setdefault(tdir.name, []).append(seq.name)
+                res.missing.setdefault(name, []).append(seq.name)
                 continue
+            if seq.size[0] <= 0 or seq.size[1] <= 0:
+                raise ResultFormatError(
+                    f"sequence {seq.name}: image size unknown (VOT overlaps are bounded by it)"
+                )
             runs.append([read_vot_result(p) for p in files])
             gts.append(seq.regions)
             sizes.append(seq.size)
             names.append(seq.name)
-        if names:
-            with warnings.catch_warnings():
-                warnings.simplefilter("always")
-                scores[tdir.name] = evaluate_vot(
-                    runs, gts, sizes, names, convention=convention, interval=interval
+            paths.append(files[0])
+            tfile = files[0].with_name(f"{files[0].stem}_time.value")
+            fps = fps_from_times(read_times(tfile)) if tfile.is_file() else None
+            if fps is not None:
+                res.fps.setdefault(name, {})[seq.name] = fps
+        if name in res.missing:
+            m = res.missing[name]
+            _note(
+                notes,
+                f"{name}: no results for {len(m)} of {len(sequences)} sequences: {', '.join(m)}",
+            )
+        if not names:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            score = evaluate_vot(runs, gts, sizes, names, convention=convention, interval=interval)
+        for seq_name, why in score.skipped.items():
+            res.skipped.setdefault(name, {})[seq_name] = why
+            _note(
+                notes,
+                f"{paths[names.index(seq_name)]}: {why}; sequence not scored ({convention} convention)",
+            )
+        for seq_name, runs_i in zip(names, runs, strict=True):
+            lengths = {len(t) for t in runs_i}
+            n_gt = len(gts[names.index(seq_name)])
+            if convention == "pysot" and lengths != {n_gt}:
+                _note(
+                    notes,
+                    f"{paths[names.index(seq_name)]}: {max(lengths)} result lines for {n_gt} "
+                    "ground-truth frames; truncated as pysot does",
                 )
-    return ScoredSet(scores, missing)
+        res.scores[name] = score
+    return res

@@ -2,6 +2,7 @@
 
 from .frames import FolderSource, VideoSource, open_frames
 from .otb import OTB_SPANS, FrameSpan, load_otb, load_otb_sequence
+from .pysot_json import load_pysot_json
 from .sequence import Sequence, read_image
 from .vot import load_vot, load_vot_sequence
 
@@ -13,6 +14,7 @@ __all__ = [
     "VideoSource",
     "load_otb",
     "load_otb_sequence",
+    "load_pysot_json",
     "load_vot",
     "load_vot_sequence",
     "open_frames",

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
+from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import overload
 
 import cv2
 import numpy as np
@@ -12,7 +14,7 @@ from numpy.typing import NDArray
 
 from ..errors import DatasetError, FrameError
 
-__all__ = ["IMAGE_SUFFIXES", "Sequence", "read_image"]
+__all__ = ["IMAGE_SUFFIXES", "FrameList", "Sequence", "read_image"]
 
 # image files the readers pick up (lower-case suffixes)
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp")
@@ -26,6 +28,33 @@ def read_image(path: Path) -> NDArray[np.uint8]:
             raise FrameError(f"{path}: image file not found")
         raise FrameError(f"{path}: cannot decode image")
     return np.asarray(img, dtype=np.uint8)
+
+
+class FrameList(SequenceABC[Path]):
+    """Frame paths ``root / name`` made on demand (a 59,000-frame JSON dataset stays cheap)."""
+
+    def __init__(self, root: Path, names: SequenceABC[str]) -> None:
+        self.root = root
+        self.names = tuple(names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    @overload
+    def __getitem__(self, index: int) -> Path: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[Path]: ...
+
+    def __getitem__(self, index: int | slice) -> Path | list[Path]:
+        if isinstance(index, slice):
+            return [self.root / n for n in self.names[index]]
+        return self.root / self.names[index]
+
+    def __eq__(self, other: object) -> bool:
+        return list(self) == list(other) if isinstance(other, SequenceABC) else NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +75,7 @@ class Sequence:
     """
 
     name: str
-    frames: tuple[Path, ...]
+    frames: SequenceABC[Path]
     boxes: NDArray[np.float64]
     size: tuple[int, int]
     polygons: NDArray[np.float64] | None = None
