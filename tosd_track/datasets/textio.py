@@ -45,8 +45,20 @@ def parse_number_lines(
     ``valid_counts(n)`` says whether a line of ``n`` values is acceptable; ``expected`` describes
     the acceptable counts for the error message. ``nan`` is accepted (VOT's unknown frames).
     """
+    lines = read_lines(path, error)
+    fields_per_line = [_SPLIT.split(line.strip()) for line in lines]
+    lengths = {len(f) for f in fields_per_line}
+    if len(lengths) == 1 and valid_counts(next(iter(lengths))):
+        # fast path: one width for the whole file, parsed by numpy in one call
+        try:
+            table = np.array([v for f in fields_per_line for v in f], dtype=np.float64)
+        except ValueError:
+            pass  # a bad value: the line-by-line reader below names it
+        else:
+            if not np.isinf(table).any():
+                return list(table.reshape(len(lines), -1))
     rows: list[NDArray[np.float64]] = []
-    for lineno, line in enumerate(read_lines(path, error), start=1):
+    for lineno, line in enumerate(lines, start=1):
         fields = [f for f in _SPLIT.split(line.strip()) if f]
         try:
             values = np.array([float(f) for f in fields], dtype=np.float64)
