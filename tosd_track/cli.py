@@ -4,11 +4,12 @@ input errors print one line and exit with status 2, never a traceback."""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Sequence
 
-from .errors import TosdError
+from .errors import ConfigError, TosdError
 
 __all__ = ["main"]
 
@@ -39,9 +40,91 @@ def _score(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from .benchmark import BenchConfig, run_benchmark
+    from .report import ope_table, vot_table
+
+    flags = {
+        "kind": args.kind,
+        "data": args.data,
+        "trackers": args.trackers,
+        "out": args.out,
+        "gt": args.gt,
+        "sequences": args.sequences,
+        "workers": args.workers,
+        "force": args.force or None,
+        "repetitions": args.repetitions,
+        "convention": args.convention,
+        "compare": args.compare,
+    }
+    if args.config:
+        cfg = BenchConfig.from_toml(args.config, **flags)
+    else:
+        missing = [f"--{k}" if k != "kind" else "KIND" for k in ("kind", "data") if not flags[k]]
+        if missing:
+            raise ConfigError(f"bench needs {' and '.join(missing)} (or --config FILE)")
+        cfg = BenchConfig.from_toml(None, **flags)
+    report = run_benchmark(cfg)
+    print((ope_table if cfg.kind == "otb" else vot_table)(report, per_sequence=not args.summary))
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
+    print(f"report written to {cfg.out}/report.json", file=sys.stderr)
+    return 0
+
+
+def _track(args: argparse.Namespace) -> int:
+    from .track import parse_box, track
+
+    box = parse_box(args.box) if args.box else None
+    res = track(
+        args.input,
+        box,
+        config=args.config,
+        out=args.out,
+        video=not args.no_video,
+        progress=not args.quiet,
+    )
+    print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
+    print(f"boxes: {res.csv} and {res.otb}")
+    if res.video:
+        print(f"video: {res.video}")
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from .demo import demo
+
+    res = demo(out=args.out, config=args.config)
+    print(
+        f"demo: {res.frames} frames, success AUC {res.success_auc:.3f}, lost in {res.lost_frames}"
+    )
+    print(f"video: {res.video}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tosd-track", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
+    tr = sub.add_parser(
+        "track", help="track one object in a video, a frame folder or a sequence folder"
+    )
+    tr.add_argument("input", help="video file, folder of frames, or OTB/VOT sequence folder")
+    tr.add_argument(
+        "--box", help="initial box x,y,w,h in pixels (default: a sequence's first ground truth)"
+    )
+    tr.add_argument(
+        "--config", default="fusion", help="tracker configuration (name in configs/ or a TOML path)"
+    )
+    tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
+    tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
+    tr.add_argument("--quiet", action="store_true", help="no progress display")
+    tr.set_defaults(func=_track)
+
+    de = sub.add_parser("demo", help="track a generated scene (no data needed) and write the video")
+    de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    de.add_argument("--config", default="fusion", help="tracker configuration")
+    de.set_defaults(func=_demo)
+
     sc = sub.add_parser(
         "score", help="score result files made elsewhere (pysot, got10k, VOT layouts)"
     )
@@ -55,10 +138,32 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--convention", choices=["vot", "pysot"], default="vot", help="VOT definitions")
     sc.add_argument("--summary", action="store_true", help="overall table only")
     sc.set_defaults(func=_score)
+
+    be = sub.add_parser("bench", help="run trackers on an OTB or VOT dataset and report")
+    be.add_argument(
+        "kind", nargs="?", choices=["otb", "vot"], help="one-pass (otb) or supervised (vot)"
+    )
+    be.add_argument("data", nargs="?", help="dataset folder (OTB or VOT layout)")
+    be.add_argument("--trackers", nargs="+", help="registry names, e.g. tosd:fusion cv:CSRT")
+    be.add_argument("--out", help="output folder (results, logs, report); default out/bench-KIND")
+    be.add_argument("--gt", help="pysot dataset JSON as ground truth (frames through img_names)")
+    be.add_argument("--sequences", nargs="+", help="run only these sequences")
+    be.add_argument("--workers", type=int, help="worker processes (default: the cores)")
+    be.add_argument(
+        "--force", action="store_true", help="re-run sequences that already have results"
+    )
+    be.add_argument("--repetitions", type=int, help="VOT runs per sequence (default 1)")
+    be.add_argument("--convention", choices=["vot", "pysot"], help="VOT scoring convention")
+    be.add_argument("--compare", help="published results (pysot layout) to add as rows")
+    be.add_argument("--config", help="benchmark definition file (configs/bench/*.toml)")
+    be.add_argument("--summary", action="store_true", help="overall table only")
+    be.set_defaults(func=_bench)
     return ap
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # FFmpeg would print its own complaint about a bad video beside ours; keep to one line
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
     args = build_parser().parse_args(argv)
     try:
         with warnings.catch_warnings():

@@ -12,7 +12,10 @@ Frames are decoded one at a time; the returned times are seconds per frame (init
 
 from __future__ import annotations
 
+import queue
+import threading
 import time
+from collections.abc import Iterator
 from typing import Any, Protocol
 
 import numpy as np
@@ -32,6 +35,45 @@ class SingleTracker(Protocol):
     def update(self, frame: NDArray[np.uint8]) -> Any: ...
 
 
+def prefetch_frames(seq: Sequence, depth: int = 4) -> Iterator[NDArray[np.uint8]]:
+    """The sequence's frames, decoded ``depth`` ahead on a thread.
+
+    OpenCV releases the GIL while it decodes, so decoding overlaps the tracker's work instead of
+    adding to it; at most ``depth`` decoded frames wait in memory. A decoding error is re-raised
+    here, at the frame it belongs to.
+    """
+    q: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+
+    def work() -> None:
+        try:
+            for frame in seq.iter_frames():
+                while not stop.is_set():
+                    try:
+                        q.put(("frame", frame), timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    return
+            q.put(("end", None))
+        except BaseException as exc:  # handed to the consumer
+            q.put(("error", exc))
+
+    thread = threading.Thread(target=work, daemon=True)
+    thread.start()
+    try:
+        while True:
+            kind, item = q.get()
+            if kind == "end":
+                return
+            if kind == "error":
+                raise item
+            yield item
+    finally:
+        stop.set()
+
+
 def run_ope(
     tracker: SingleTracker, seq: Sequence
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -39,7 +81,7 @@ def run_ope(
     assert seq.init_box is not None
     boxes = np.zeros((len(seq), 4))
     times = np.zeros(len(seq))
-    for i, frame in enumerate(seq.iter_frames()):
+    for i, frame in enumerate(prefetch_frames(seq)):
         t0 = time.perf_counter()
         if i == 0:
             tracker.init(frame, seq.init_box)
@@ -71,7 +113,7 @@ def run_supervised(
     gt = seq.regions
     next_init = 0
     tracking = False
-    for i, frame in enumerate(seq.iter_frames()):
+    for i, frame in enumerate(prefetch_frames(seq)):
         t0 = time.perf_counter()
         if not tracking and i >= next_init:
             box = _init_box(seq, i)

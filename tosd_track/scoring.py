@@ -13,6 +13,7 @@ both are reported.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Mapping
 from collections.abc import Sequence as Seq
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,13 +65,20 @@ def fps_from_times(times: np.ndarray | None) -> float | None:
     return float(np.mean(1.0 / t)) if len(t) else None
 
 
-def tracker_dirs(results_dir: Path) -> list[Path]:
+def tracker_dirs(
+    results_dir: Path, trackers: Mapping[str, str] | None = None
+) -> list[tuple[Path, str]]:
+    """(folder, display name) of each tracker folder; with ``trackers`` (folder -> name) only those."""
     if not results_dir.is_dir():
+        if trackers is not None:
+            return []
         raise ResultFormatError(f"{results_dir}: results folder not found")
     dirs = sorted(p for p in results_dir.iterdir() if p.is_dir() and not p.name.startswith("."))
+    if trackers is not None:
+        return [(p, trackers[p.name]) for p in dirs if p.name in trackers]
     if not dirs:
         raise ResultFormatError(f"{results_dir}: no tracker folders (expected <Tracker>/<Seq>.txt)")
-    return dirs
+    return [(p, p.name) for p in dirs]
 
 
 def _note(out: list[str], text: str) -> None:
@@ -78,14 +86,15 @@ def _note(out: list[str], text: str) -> None:
     warnings.warn(text, stacklevel=3)
 
 
-def score_otb_results(results_dir: str | Path, sequences: Seq[Sequence]) -> ScoredSet:
+def score_otb_results(
+    results_dir: str | Path, sequences: Seq[Sequence], trackers: Mapping[str, str] | None = None
+) -> ScoredSet:
     """One-pass scores of every tracker folder, on the sequences each has results for."""
     notes: list[str] = []
     res = ScoredSet("otb", {}, warnings=notes, convention="got10k", n_sequences=len(sequences))
     attrs = {s.name: s.attributes for s in sequences}
-    for tdir in tracker_dirs(Path(results_dir)):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers):
         preds, gts, names = [], [], []
-        name = tdir.name
         for seq in sequences:
             path = find_result_file(tdir, seq.name)
             if path is None:
@@ -129,13 +138,13 @@ def score_vot_results(
     sequences: Seq[Sequence],
     convention: Convention = "vot",
     interval: tuple[int, int] = (100, 356),
+    trackers: Mapping[str, str] | None = None,
 ) -> ScoredSet:
-    """Supervised VOT scores of every tracker folder."""
+    """Supervised VOT scores of every tracker folder (or of ``trackers``: folder -> name)."""
     notes: list[str] = []
     res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
-    for tdir in tracker_dirs(Path(results_dir)):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers):
         runs, gts, sizes, names, paths = [], [], [], [], []
-        name = tdir.name
         for seq in sequences:
             files = find_vot_results(tdir, seq.name)
             if not files:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import re
 import tempfile
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -65,6 +64,9 @@ def atomic_write_text(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -72,7 +74,7 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def write_otb_result(
-    tracker_dir: str | Path, seq_name: str, boxes: ArrayLike, times: Sequence[float] | None = None
+    tracker_dir: str | Path, seq_name: str, boxes: ArrayLike, times: ArrayLike | None = None
 ) -> Path:
     """Write ``<tracker_dir>/<seq_name>.txt`` (and ``times/<seq_name>_time.txt``) atomically."""
     tracker_dir = Path(tracker_dir)
@@ -80,7 +82,8 @@ def write_otb_result(
     path = tracker_dir / f"{seq_name}.txt"
     if times is not None:
         atomic_write_text(
-            tracker_dir / "times" / f"{seq_name}_time.txt", "".join(f"{t:.6f}\n" for t in times)
+            tracker_dir / "times" / f"{seq_name}_time.txt",
+            "".join(f"{t:.6f}\n" for t in np.asarray(times, dtype=np.float64).ravel()),
         )
     atomic_write_text(path, "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in b))
     return path

@@ -7,10 +7,10 @@ seconds per line.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..datasets.textio import parse_number_lines
 from ..errors import ResultFormatError
@@ -59,7 +59,7 @@ def write_vot_result(
     tracker_dir: str | Path,
     seq_name: str,
     trajectory: Trajectory,
-    times: Sequence[float] | None = None,
+    times: ArrayLike | None = None,
     repetition: int = 1,
 ) -> Path:
     """Write one run (and its times) atomically in the VOT toolkit layout."""
@@ -72,7 +72,8 @@ def write_vot_result(
             lines.append(f"{int(code)}\n")
     if times is not None:
         atomic_write_text(
-            path.with_name(f"{path.stem}_time.value"), "".join(f"{t:.6f}\n" for t in times)
+            path.with_name(f"{path.stem}_time.value"),
+            "".join(f"{t:.6f}\n" for t in np.asarray(times, dtype=np.float64).ravel()),
         )
     atomic_write_text(path, "".join(lines))
     return path

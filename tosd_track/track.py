@@ -1,0 +1,138 @@
+"""``tosd-track track``: follow one object through a video, a folder of frames or a dataset
+sequence, writing the boxes (CSV and OTB format) and an annotated video."""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .annotate import VideoWriter, draw_result
+from .config import TrackerConfig
+from .datasets import load_otb_sequence, load_vot_sequence, open_frames
+from .errors import BoxError
+from .progress import Progress
+from .results.otb import write_otb_result
+from .tracker import Tracker, TrackResult
+
+__all__ = ["TrackOutput", "parse_box", "track", "track_frames"]
+
+Box = tuple[float, float, float, float]
+
+
+def parse_box(text: str) -> Box:
+    """``"x,y,w,h"`` (commas or spaces) as four floats; a clear error otherwise."""
+    parts = [p for p in text.replace(",", " ").split() if p]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise BoxError(f"--box {text!r}: expected four numbers x,y,w,h") from None
+    if len(values) != 4:
+        raise BoxError(f"--box {text!r}: expected four numbers x,y,w,h, got {len(values)}")
+    if not all(math.isfinite(v) for v in values) or values[2] <= 0 or values[3] <= 0:
+        raise BoxError(f"--box {text!r}: width and height must be positive finite numbers")
+    return values
+
+
+@dataclass(frozen=True)
+class TrackOutput:
+    """Where :func:`track` wrote, and how it went."""
+
+    csv: Path
+    otb: Path
+    video: Path | None
+    frames: int
+    lost_frames: int
+    fps: float
+
+
+def track_frames(
+    frames: Iterable[NDArray[np.uint8]], box: Box, tracker: Tracker
+) -> Iterator[tuple[NDArray[np.uint8], TrackResult | None, float]]:
+    """Run ``tracker`` over ``frames``: yields (frame, result or None for the first, seconds)."""
+    for i, frame in enumerate(frames):
+        t0 = time.perf_counter()
+        if i == 0:
+            tracker.init(frame, box)
+            yield frame, None, time.perf_counter() - t0
+        else:
+            res = tracker.update(frame)
+            yield frame, res, time.perf_counter() - t0
+
+
+def _source(path: Path) -> tuple[Iterable[NDArray[np.uint8]], Box | None, float, str]:
+    """Frames, the default initial box (sequence folders), fps and a name for the outputs."""
+    if path.is_dir():
+        if list(path.glob("groundtruth_rect*.txt")) and (path / "img").is_dir():
+            seq = load_otb_sequence(path)[0]
+            return seq.iter_frames(), seq.init_box, 30.0, seq.name
+        if (path / "groundtruth.txt").is_file():
+            seq = load_vot_sequence(path)
+            return seq.iter_frames(), seq.init_box, 30.0, seq.name
+    src = open_frames(path)
+    return src, None, src.fps, path.stem if path.is_file() else path.name
+
+
+def track(
+    source: str | Path,
+    box: Box | None = None,
+    config: str | Path | TrackerConfig = "fusion",
+    out: str | Path = "out/track",
+    video: bool = True,
+    progress: bool = True,
+) -> TrackOutput:
+    """Track the object in ``box`` (default: a sequence folder's first ground-truth box).
+
+    Writes ``<out>/<name>.csv`` (frame, x, y, w, h, score, lost; frames 0-based), the OTB
+    result ``<out>/<name>.txt`` and, with ``video``, ``<out>/<name>.mp4``.
+    """
+    frames, default_box, fps, name = _source(Path(source))
+    if box is None:
+        if default_box is None:
+            raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
+        box = default_box
+    tracker = Tracker(config)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path, otb_path = out / f"{name}.csv", out / f"{name}.txt"
+    writer = VideoWriter(out / f"{name}.mp4", fps) if video else None
+    boxes: list[Box] = []
+    lost = 0
+    spent = 0.0
+    tmp = csv_path.with_suffix(".csv.tmp")
+    try:
+        with tmp.open("w", newline="") as f, Progress(None, f"tracking {name}") as bar:
+            rows = csv.writer(f)
+            rows.writerow(["frame", "x", "y", "w", "h", "score", "lost"])
+            for i, (frame, res, dt) in enumerate(track_frames(frames, box, tracker)):
+                spent += dt
+                b, score, is_lost = (
+                    (box, 1.0, False) if res is None else (res.box, res.score, res.lost)
+                )
+                lost += is_lost
+                boxes.append(b)
+                rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost)])
+                if writer is not None:
+                    writer.write(draw_result(frame, res, i, box))
+                if progress:
+                    bar.update()
+        tmp.replace(csv_path)
+    finally:
+        tmp.unlink(missing_ok=True)
+        if writer is not None:
+            writer.close()
+    write_otb_result(out, name, np.array(boxes))
+    return TrackOutput(
+        csv_path,
+        otb_path,
+        writer.path if writer else None,
+        len(boxes),
+        lost,
+        len(boxes) / spent if spent else float("nan"),
+    )
