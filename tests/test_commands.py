@@ -278,3 +278,30 @@ def test_ctrl_c_exit_code(tmp_path: Path) -> None:
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+
+
+def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    ray = pytest.importorskip("ray")
+    from tosd_track.benchmark import RayExecutor
+
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    data = _dataset(tmp_path / "ds", ("A", "B"))
+    ray.init(
+        num_cpus=2, include_dashboard=False, log_to_driver=False
+    )  # a local instance, for this test
+    try:
+        cfg = BenchConfig(
+            kind="otb", data=data, trackers=("cv:KCF", "tosd:color"), out=tmp_path / "r"
+        )
+        report = run_benchmark(cfg, RayExecutor(), log=lambda m: None)
+    finally:
+        ray.shutdown()
+    assert {t["sequences_scored"] for t in report["trackers"].values()} == {2}
+    local = run_benchmark(
+        BenchConfig(
+            kind="otb", data=data, trackers=("cv:KCF", "tosd:color"), out=tmp_path / "l", workers=1
+        ),
+        log=lambda m: None,
+    )
+    for name in ("cv:KCF", "tosd:color"):  # the same boxes whichever executor ran them
+        assert report["trackers"][name]["sr"] == local["trackers"][name]["sr"]

@@ -166,15 +166,19 @@ class Executor(Protocol):
 
 
 def _single_thread() -> None:
+    """One thread for OpenCV and torch in this process (``workers`` processes, ``workers`` cores).
+
+    torch is only configured if something already imported it (our tracker does not need it;
+    importing it would cost a second per worker); the environment covers later imports.
+    """
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[var] = "1"
     import cv2
 
     cv2.setNumThreads(1)
-    try:
-        import torch
-
+    torch = sys.modules.get("torch")
+    if torch is not None:
         torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover
-        pass
 
 
 def _result_path(task: Task) -> Path:
@@ -244,6 +248,44 @@ class LocalExecutor:
                 p.terminate()
 
 
+def _run_task_single_thread(task: Task) -> TaskResult:
+    _single_thread()
+    return run_task(task)
+
+
+class RayExecutor:
+    """Tasks on a Ray cluster (the optional ``ray`` extra): one CPU per task.
+
+    ``address`` is a running cluster's address (``"auto"`` to join the local one); with None,
+    an already initialised Ray is used, or a local instance is started. Every node must see the
+    dataset and the output folder at the same paths (a shared file system).
+    """
+
+    def __init__(self, address: str | None = None) -> None:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "the Ray executor needs the ray package: pip install 'tosd-track[ray]'"
+            ) from None
+        self.address = address
+
+    def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]:
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(address=self.address, include_dashboard=False, log_to_driver=False)
+        remote = ray.remote(num_cpus=1)(_run_task_single_thread)
+        pending = [remote.remote(t) for t in tasks]
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                yield ray.get(done[0])
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+
+
 def _sigterm_as_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -267,7 +309,11 @@ def run_benchmark(
         for s in sequences
         for r in range(1, reps + 1)
     ]
-    todo = [t for t in tasks if cfg.force or not _result_path(t).is_file()]
+    # longest sequences first, so that no worker is left alone with a long one at the end
+    todo = sorted(
+        (t for t in tasks if cfg.force or not _result_path(t).is_file()),
+        key=lambda t: -len(t.sequence),
+    )
     if len(todo) < len(tasks):
         say(
             f"resuming: {len(tasks) - len(todo)} of {len(tasks)} runs already done (use --force to redo)"

@@ -64,7 +64,12 @@ def _bench(args: argparse.Namespace) -> int:
         if missing:
             raise ConfigError(f"bench needs {' and '.join(missing)} (or --config FILE)")
         cfg = BenchConfig.from_toml(None, **flags)
-    report = run_benchmark(cfg)
+    executor = None
+    if args.executor == "ray":
+        from .benchmark import RayExecutor
+
+        executor = RayExecutor(args.ray_address)
+    report = run_benchmark(cfg, executor)
     print((ope_table if cfg.kind == "otb" else vot_table)(report, per_sequence=not args.summary))
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
@@ -156,6 +161,15 @@ def build_parser() -> argparse.ArgumentParser:
     be.add_argument("--convention", choices=["vot", "pysot"], help="VOT scoring convention")
     be.add_argument("--compare", help="published results (pysot layout) to add as rows")
     be.add_argument("--config", help="benchmark definition file (configs/bench/*.toml)")
+    be.add_argument(
+        "--executor",
+        choices=["local", "ray"],
+        default="local",
+        help="local worker processes (default) or a Ray cluster (extra 'ray')",
+    )
+    be.add_argument(
+        "--ray-address", help="Ray cluster address (default: start or join a local one)"
+    )
     be.add_argument("--summary", action="store_true", help="overall table only")
     be.set_defaults(func=_bench)
     return ap
