@@ -256,7 +256,8 @@ def test_bench_sigterm_keeps_finished_sequences(tmp_path: Path) -> None:
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 def test_ctrl_c_exit_code(tmp_path: Path) -> None:
-    data = _dataset(tmp_path / "ds", tuple("ABCDEF"))
+    data = _dataset(tmp_path / "ds", tuple(f"S{i:02d}" for i in range(40)))
+    results = tmp_path / "b/results/cv-CSRT"
     proc = subprocess.Popen(
         [
             *EXE,
@@ -274,7 +275,9 @@ def test_ctrl_c_exit_code(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(3)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(results.glob("*.txt")):
+        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
