@@ -63,6 +63,7 @@ class TrackerConfig:
     scale_step: float = 1.04
     scale_lr: float = 0.15
     scale_penalty: float = 0.985
+    scale_context: float = 0.0
     # model update and loss
     color_lr: float = 0.04
     template_lr: float = 0.015

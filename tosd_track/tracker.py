@@ -347,12 +347,19 @@ class Tracker:
         """Compare the template with the patch at three scales around the current one."""
         cfg = self.config
         best_s, best_v = 1.0, -np.inf
+        tw, th = self._tw, self._th
         for s in (1 / cfg.scale_step, 1.0, cfg.scale_step):
-            patch = _crop(img, cx, cy, self._f / (self._scale * s), (self._tw, self._th))
+            # the box and its surroundings (twice its size) at this scale
+            ctx = _crop(img, cx, cy, self._f / (self._scale * s), (2 * tw, 2 * th))
+            patch = ctx[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
             g = cv2.cvtColor(patch, cv2.COLOR_BGR2GRAY).astype(np.float32)
             v = float(np.nan_to_num(cv2.matchTemplate(g, self._tmpl, cv2.TM_CCOEFF_NORMED)[0, 0]))
-            like = self._likelihood(hsv_bin_index(patch, cfg.color_bins, self._grey))
-            v = (cfg.w_template_map * v + cfg.w_color_map * float(like.mean())) / (
+            like = self._likelihood(hsv_bin_index(ctx, cfg.color_bins, self._grey))
+            inner = like[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
+            ring = (float(like.sum()) - float(inner.sum())) / max(like.size - inner.size, 1)
+            # objectness, not purity: the mean likelihood alone would favour ever smaller boxes
+            colour = float(inner.mean()) - cfg.scale_context * ring
+            v = (cfg.w_template_map * v + cfg.w_color_map * colour) / (
                 cfg.w_template_map + cfg.w_color_map
             )
             if s != 1.0:
