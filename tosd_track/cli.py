@@ -107,6 +107,21 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _trax(args: argparse.Namespace) -> int:
+    from .integrations.trax import serve
+
+    serve(args.config)
+    return 0
+
+
+def _workspace(args: argparse.Namespace) -> int:
+    from .integrations.vot_workspace import write_workspace
+
+    ws = write_workspace(args.data, args.workspace, config=args.config, force=args.force)
+    print(f"VOT toolkit workspace written to {ws}; run: vot evaluate --workspace {ws} tosd")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tosd-track", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -129,6 +144,19 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     de.add_argument("--config", default="fusion", help="tracker configuration")
     de.set_defaults(func=_demo)
+
+    tx = sub.add_parser("trax", help="serve the tracker over TraX (for the official VOT toolkit)")
+    tx.add_argument("--config", default="fusion", help="tracker configuration")
+    tx.set_defaults(func=_trax)
+
+    vw = sub.add_parser(
+        "vot-workspace", help="write a VOT toolkit workspace for local VOT sequences"
+    )
+    vw.add_argument("data", help="VOT dataset folder (list.txt, sequence folders)")
+    vw.add_argument("workspace", help="workspace folder to create")
+    vw.add_argument("--config", default="fusion", help="tracker configuration the workspace runs")
+    vw.add_argument("--force", action="store_true", help="overwrite a non-empty workspace folder")
+    vw.set_defaults(func=_workspace)
 
     sc = sub.add_parser(
         "score", help="score result files made elsewhere (pysot, got10k, VOT layouts)"

@@ -61,7 +61,7 @@ def fps_from_times(times: np.ndarray | None) -> float | None:
     if times is None:
         return None
     t = np.asarray(times, dtype=np.float64)
-    t = t[t > 0]
+    t = t[np.isfinite(t) & (t > 0)]
     return float(np.mean(1.0 / t)) if len(t) else None
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..datasets.textio import parse_number_lines
+from ..datasets.textio import parse_number_lines, read_lines
 from ..errors import ResultFormatError
 
 __all__ = ["find_result_file", "read_otb_result", "read_times", "write_otb_result"]
@@ -49,12 +49,21 @@ def read_otb_result(path: str | Path) -> NDArray[np.float64]:
 
 
 def read_times(path: str | Path) -> NDArray[np.float64] | None:
-    """Per-frame times in seconds from a got10k time file, or None if there is none."""
+    """Per-frame times in seconds (got10k ``_time.txt``, VOT ``_time.value``), or None if there is
+    no such file. Blank lines (the VOT toolkit's frames without a time) read as NaN."""
     path = Path(path)
     if not path.is_file():
         return None
-    rows = parse_number_lines(path, ResultFormatError, lambda n: n == 1, "one time in seconds")
-    return np.array([r[0] for r in rows])
+    values = []
+    for lineno, line in enumerate(read_lines(path, ResultFormatError), start=1):
+        text = line.strip()
+        try:
+            values.append(float(text) if text else np.nan)
+        except ValueError:
+            raise ResultFormatError(
+                f"{path}:{lineno}: expected a time in seconds, got {text!r}"
+            ) from None
+    return np.array(values, dtype=np.float64)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

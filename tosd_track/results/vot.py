@@ -1,5 +1,7 @@
 """Supervised VOT results: ``<Tracker>/baseline/<seq>/<seq>_001.txt`` (the VOT toolkit layout).
 
+The VOT toolkit's binary trajectories (``<seq>_001.bin``, its default since 0.6) are read too.
+
 Each line is a region (``x,y,w,h`` or a polygon) or a code: ``1`` initialization, ``2`` failure,
 ``0`` skipped frame (``1.0``/``2.0`` are accepted). Times go to ``<seq>_001_time.value``, one value in
 seconds per line.
@@ -34,13 +36,55 @@ def find_vot_results(tracker_dir: Path, seq_name: str) -> list[Path]:
     if not folder.is_dir():
         return []
     return sorted(
-        p for p in folder.iterdir() if p.suffix == ".txt" and p.stem.rsplit("_", 1)[-1].isdigit()
+        p
+        for p in folder.iterdir()
+        if p.suffix in (".txt", ".bin") and p.stem.rsplit("_", 1)[-1].isdigit()
     )
 
 
+def _read_binary(path: Path) -> Trajectory:
+    """The VOT toolkit's binary trajectory: ``<hI`` (version, length), then per frame a type
+    byte: 0 special (``<I`` code), 1 rectangle (``<ffff``), 2 polygon (``<H`` n, 2n ``<f``),
+    3 mask (not supported here)."""
+    import struct
+
+    data = path.read_bytes()
+    try:
+        _, length = struct.unpack_from("<hI", data, 0)
+        off = struct.calcsize("<hI")
+        rows: list[np.ndarray] = []
+        for i in range(length):
+            (kind,) = struct.unpack_from("<B", data, off)
+            off += 1
+            if kind == 0:
+                (code,) = struct.unpack_from("<I", data, off)
+                off += 4
+                rows.append(np.array([float(code)]))
+            elif kind == 1:
+                rows.append(np.array(struct.unpack_from("<ffff", data, off), dtype=np.float64))
+                off += 16
+            elif kind == 2:
+                (n,) = struct.unpack_from("<H", data, off)
+                off += 2
+                rows.append(np.array(struct.unpack_from(f"<{2 * n}f", data, off), dtype=np.float64))
+                off += 8 * n
+            else:
+                raise ResultFormatError(
+                    f"{path}: frame {i + 1}: region type {kind} (mask) is not supported"
+                )
+    except struct.error:
+        raise ResultFormatError(f"{path}: truncated or not a VOT binary trajectory") from None
+    for i, r in enumerate(rows, 1):
+        if len(r) == 1 and r[0] not in (0.0, 1.0, 2.0):
+            raise ResultFormatError(f"{path}: frame {i}: code must be 0, 1 or 2, got {r[0]:g}")
+    return Trajectory.from_rows(rows)
+
+
 def read_vot_result(path: str | Path) -> Trajectory:
-    """Read one supervised run."""
+    """Read one supervised run (text, or the VOT toolkit's ``.bin``)."""
     path = Path(path)
+    if path.suffix == ".bin":
+        return _read_binary(path)
     rows = parse_number_lines(
         path,
         ResultFormatError,

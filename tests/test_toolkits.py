@@ -1,0 +1,188 @@
+"""Inside the field's toolkits: the official VOT toolkit through TraX, and got10k's experiments.
+
+The VOT toolkit (0.7.4, with attributee 0.1.9) declares opencv-python, which would remove
+OpenCV's contrib trackers from our environment, so the test installs it into a virtual
+environment of its own (from the package index, about 20 s) and lets it run our tracker with this
+interpreter.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tosd_track.errors import DatasetError
+from tosd_track.evaluate import score
+from tosd_track.integrations.vot_workspace import write_workspace
+from tosd_track.metrics.ope import evaluate_ope
+
+VOT_TOOLKIT = ["vot-toolkit==0.7.4", "attributee==0.1.9"]
+
+
+@pytest.fixture(scope="session")
+def vot_toolkit(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A virtual environment with the VOT toolkit; its ``vot`` executable."""
+    env = tmp_path_factory.mktemp("votenv")
+    subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
+    pip = subprocess.run(
+        [str(env / "bin/pip"), "install", "-q", *VOT_TOOLKIT], capture_output=True, text=True
+    )
+    if pip.returncode != 0:
+        pytest.skip(
+            f"cannot install {' '.join(VOT_TOOLKIT)}: {pip.stderr.strip().splitlines()[-1:]}"
+        )
+    return env / "bin/vot"
+
+
+def _one_sequence(vot_root: Path, tmp_path: Path, name: str) -> Path:
+    data = tmp_path / "data"
+    data.mkdir()
+    os.symlink(vot_root / name, data / name)
+    (data / "list.txt").write_text(f"{name}\n")
+    return data
+
+
+@pytest.mark.slow
+def test_official_vot_toolkit_agrees_with_our_scorer(
+    vot_root: Path, tmp_path: Path, vot_toolkit: Path
+) -> None:
+    data = _one_sequence(vot_root, tmp_path, "ball1")
+    ws = tmp_path / "ws"
+    out = subprocess.run(
+        [sys.executable, "-m", "tosd_track.cli", "vot-workspace", str(data), str(ws)],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    for cmd in (
+        ["evaluate", "--workspace", str(ws), "tosd"],
+        ["analysis", "--workspace", str(ws), "tosd", "--format", "json"],
+    ):
+        run = subprocess.run(
+            [str(vot_toolkit), *cmd], capture_output=True, text=True, cwd=ws, timeout=600
+        )
+        assert run.returncode == 0, run.stdout + run.stderr
+    assert (ws / "results/tosd/baseline/ball1/ball1_001.bin").is_file()
+    analysis = json.loads(Path(sorted(glob.glob(str(ws / "analysis/*.json")))[-1]).read_text())
+    ar, eao = analysis["results"]["baseline"]["results"][:2]
+    accuracy, failures = ar[0][0], ar[0][1]
+    ours = score("vot", ws / "results", data=data)["trackers"]["tosd"]
+    assert abs(ours["accuracy"] - accuracy) < 0.001
+    assert abs(ours["failures_per_sequence"] - failures) < 0.001 and ours["failures"] == round(
+        failures
+    )
+    assert abs(ours["eao"] - eao[0][0]) < 0.001
+
+
+def test_workspace_refusals(vot_root: Path, tmp_path: Path) -> None:
+    ws = tmp_path / "ws"
+    ws.mkdir()
+    (ws / "keep.txt").write_text("x")
+    with pytest.raises(DatasetError, match="exists and is not empty"):
+        write_workspace(vot_root, ws)
+    with pytest.raises(DatasetError, match=r"no list\.txt"):
+        write_workspace(tmp_path / "ws", tmp_path / "other")
+    write_workspace(vot_root, ws, force=True)
+    assert not (ws / "keep.txt").exists()
+    seqs = (ws / "sequences/list.txt").read_text().split()
+    assert seqs == ["bag", "ball1", "book"]
+    assert "channels.color=color/%08d.jpg" in (ws / "sequences/bag/sequence").read_text()
+    assert (ws / "sequences/bag/color/00000196.jpg").resolve().is_file()
+    assert (ws / "sequences/book/occlusion.tag").is_file()
+    ini = (ws / "trackers.ini").read_text()
+    assert "protocol = traxpython" in ini and f"python = {sys.executable}" in ini
+
+
+def test_trax_server_tracks_and_rejects_unsupported_region(vot_root: Path, tmp_path: Path) -> None:
+    """A real TraX client runs a session; a client breaking the protocol gets a TraX quit."""
+    pytest.importorskip("trax")
+    from trax.client import Client
+    from trax.image import FileImage
+    from trax.region import Rectangle
+
+    frames = [FileImage.create(str(vot_root / f"ball1/{i:08d}.jpg")) for i in (1, 2)]
+
+    def start() -> tuple[subprocess.Popen[bytes], Client]:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "tosd_track.integrations.trax"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+        )
+        assert proc.stdin is not None and proc.stdout is not None
+        return proc, Client(
+            stream=(proc.stdin.fileno(), proc.stdout.fileno()),
+            timeout=60,
+            log=str(tmp_path / "trax.log"),
+        )
+
+    proc, client = start()
+    try:
+        state, _ = client.initialize(
+            {"color": frames[0]}, [(Rectangle.create(492, 417, 48, 47), {})], {}
+        )
+        state, _ = client.frame({"color": frames[1]}, {}, [])
+        x, y, w, _ = state[0][0].bounds()
+        assert abs(x - 492) < 30 and abs(y - 417) < 30 and w > 0
+        client.quit()
+        assert proc.wait(timeout=30) == 0  # a clean end of session
+    finally:
+        proc.kill()
+    # a client that breaks the protocol (an URL image, a mask region: neither was offered)
+    # gets a TraX quit message and the server ends; nothing hangs
+    frame = vot_root / "ball1/00000001.jpg"
+    for line in (
+        b'@@TRAX:initialize "http://example.com/x.jpg" "1,2,3,4"\n',
+        f'@@TRAX:initialize "file://{frame}" "m1,1,3,3,5"\n'.encode(),
+    ):
+        raw = subprocess.Popen(
+            [sys.executable, "-m", "tosd_track.integrations.trax"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        assert raw.stdout is not None and raw.stdout.readline().startswith(b"@@TRAX:hello")
+        try:
+            out, _ = raw.communicate(line, timeout=30)
+        finally:
+            raw.kill()
+        assert b"@@TRAX:quit" in out
+
+
+def test_got10k_experiment_runs_our_tracker(otb_root: Path, tmp_path: Path) -> None:
+    """The real got10k ExperimentOTB, on one real sequence, with the adapter."""
+    pytest.importorskip("got10k")
+    from got10k.datasets import OTB
+    from got10k.experiments import ExperimentOTB
+
+    from tosd_track.integrations.got10k import TOSDGot10k
+
+    # OTB(root, 2015, download=False) insists on all 100 sequences; build it around one real
+    # folder with got10k's own reading code (its __getitem__ and ground-truth parsing)
+    seq_dir = otb_root / "Crossing"
+    dataset = OTB.__new__(OTB)
+    dataset.root_dir, dataset.version = str(otb_root), 2015
+    dataset.anno_files = [str(seq_dir / "groundtruth_rect.txt")]
+    dataset.seq_dirs, dataset.seq_names = [str(seq_dir)], ["Crossing"]
+    experiment = ExperimentOTB.__new__(ExperimentOTB)
+    experiment.dataset = dataset
+    experiment.result_dir, experiment.report_dir = (
+        str(tmp_path / "results"),
+        str(tmp_path / "reports"),
+    )
+    experiment.nbins_iou, experiment.nbins_ce = 21, 51
+    tracker = TOSDGot10k("fusion")
+    experiment.run(tracker)
+    perf = experiment.report([tracker.name])[tracker.name]["overall"]
+    boxes = np.loadtxt(tmp_path / "results" / tracker.name / "Crossing.txt", delimiter=",")
+    gt = dataset[0][1]
+    ours = evaluate_ope([boxes], [gt])
+    assert abs(ours.sr - perf["success_score"]) < 1e-6
+    assert abs(ours.pr - perf["precision_score"]) < 1e-6
+    assert perf["success_score"] > 0.5  # and the tracker really tracked
