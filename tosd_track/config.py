@@ -67,8 +67,8 @@ class TrackerConfig:
     # model update and loss
     color_lr: float = 0.04
     template_lr: float = 0.015
-    update_threshold: float = 0.45
-    lost_threshold: float = 0.25
+    update_threshold: float = 0.55
+    lost_threshold: float = 0.45
     lost_growth: float = 0.25
 
     def __post_init__(self) -> None:
