@@ -22,8 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .config import TrackerConfig, load_config
-from .descriptors import color_descriptors, fuse, hsv_bin_index, salient_points, shape_descriptors
+from .descriptors import hsv_bin_index
 from .descriptors.fusion import similarity
+from .descriptors.objects import describe_masks
 from .errors import BoxError, FrameError, TrackerStateError
 from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter, candidate_masks
@@ -305,43 +306,8 @@ class Tracker:
         wins: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Fused descriptors ``(K, D)`` and object masks ``(K, H, W)`` of the candidate windows."""
-        cfg = self.config
-        masks = candidate_masks(labels, like, wins, cfg.mask_likelihood)
-        h, w = grey.shape
-        ys, xs = np.mgrid[0:h, 0:w]
-        cx = wins[:, 0, None, None] + wins[:, 2, None, None] / 2
-        cy = wins[:, 1, None, None] + wins[:, 3, None, None] / 2
-        # attention: centre-weighted within the object (its outskirts are often background)
-        att = np.exp(
-            -0.5
-            * (
-                ((xs[None] - cx) / (0.5 * wins[:, 2, None, None])) ** 2
-                + ((ys[None] - cy) / (0.5 * wins[:, 3, None, None])) ** 2
-            )
-        )
-        color = (
-            color_descriptors(idx, masks, att, self._n_bins, None if self._grey else cfg.color_bins)
-            if cfg.w_color > 0
-            else np.zeros((len(wins), 1))
-        )
-        if cfg.w_shape > 0:
-            p = cfg.shape_points
-            pts = np.zeros((len(wins), p, 2))
-            wts = np.zeros((len(wins), p))
-            for k in range(len(wins)):
-                q, qw = salient_points(grey, masks[k], p)
-                pts[k, : len(q)], wts[k, : len(q)] = q, qw
-            shape = shape_descriptors(
-                pts,
-                wts,
-                cfg.shape_radial_bins,
-                cfg.shape_angular_bins,
-                cfg.shape_neighbors,
-                cfg.shape_prune,
-            )
-        else:
-            shape = np.zeros((len(wins), 1))
-        return fuse(shape, color, cfg.w_shape, cfg.w_color), masks
+        masks = candidate_masks(labels, like, wins, self.config.mask_likelihood)
+        return describe_masks(grey, idx, masks, wins, self.config, self._grey).fused, masks
 
     def _estimate_scale(self, img: NDArray[np.uint8], cx: float, cy: float) -> None:
         """Compare the template with the patch at three scales around the current one."""

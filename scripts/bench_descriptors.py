@@ -1,0 +1,146 @@
+"""Descriptor study (the paper's Tables 6 and 7) for the shape, colour and fused descriptors.
+
+    python scripts/bench_descriptors.py ../shared/data/otb [--per-sequence 8] [--warps 5]
+
+Objects: ground-truth boxes of the OTB sequences (``--per-sequence`` frames each), resampled so
+that the object is ~40 px across, cut out by the project's segmenter (superpixels grouped by the
+object's colour likelihood against its surroundings). Each object is warped ``--warps`` times by
+a random homography (rotation +-30 deg, scale 0.8-1.25, mild perspective) with a brightness,
+contrast and gamma change and a blur, and segmented again in the warped image. Positive pairs:
+an object and its warps; negatives: an object and the warps of objects from other sequences
+(the other frames of a sequence show the same target). Reported for each
+descriptor: mean and std of the similarity of positives and negatives, their gap, Recall@1/5/10
+of matching every warp against its object and all objects of the other sequences, and the ROC AUC of positive vs negative pairs.
+Seeded: the same figures on every run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tosd_track.config import load_config
+from tosd_track.datasets import load_otb
+from tosd_track.descriptors import hsv_bin_index
+from tosd_track.descriptors.objects import describe_masks
+from tosd_track.segmentation import SuperpixelSegmenter, candidate_masks
+
+CROP = 2.5  # context around the object, in object sizes
+
+
+def _likelihood(idx: np.ndarray, window: np.ndarray, n_bins: int) -> np.ndarray:
+    inside = np.zeros(idx.shape, dtype=bool)
+    x, y, w, h = np.round(window).astype(int)
+    inside[max(y, 0) : y + h, max(x, 0) : x + w] = True
+    fg = np.bincount(idx[inside], minlength=n_bins) / max(inside.sum(), 1)
+    bg = np.bincount(idx[~inside], minlength=n_bins) / max((~inside).sum(), 1)
+    return ((fg + 1e-4) / (fg + bg + 2e-4))[idx].astype(np.float32)
+
+
+def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool):  # type: ignore[no-untyped-def]
+    n_bins = int(np.prod(cfg.color_bins))
+    idx = hsv_bin_index(img, cfg.color_bins, grey_image)
+    like = _likelihood(idx, window, n_bins)
+    masks = candidate_masks(seg.segment(img), like, window[None], cfg.mask_likelihood)
+    grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    return describe_masks(grey, idx, masks, window[None], cfg, grey_image)
+
+
+def _object_crop(frame: np.ndarray, box: np.ndarray, px: int) -> tuple[np.ndarray, np.ndarray]:
+    x, y, w, h = box
+    f = px / np.sqrt(w * h)
+    size = (int(round(w * f * CROP)) | 1, int(round(h * f * CROP)) | 1)
+    cx, cy = x + w / 2, y + h / 2
+    m = np.array([[f, 0, (size[0] - 1) / 2 - f * cx], [0, f, (size[1] - 1) / 2 - f * cy]])
+    crop = cv2.warpAffine(frame, m, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    win = np.array([(size[0] - 1) / 2 - w * f / 2, (size[1] - 1) / 2 - h * f / 2, w * f, h * f])
+    return crop, win
+
+
+def _warp(
+    img: np.ndarray, win: np.ndarray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    h, w = img.shape[:2]
+    c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
+    a, s = np.deg2rad(rng.uniform(-30, 30)), rng.uniform(0.8, 1.25)
+    r = np.array([[s * np.cos(a), -s * np.sin(a), 0], [s * np.sin(a), s * np.cos(a), 0], [0, 0, 1]])
+    p = np.eye(3)
+    p[2, :2] = rng.uniform(-0.002, 0.002, 2)
+    hom = np.linalg.inv(c) @ p @ r @ c
+    out = cv2.warpPerspective(
+        img, hom, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
+    x, y, bw, bh = win
+    corners = np.array([[x, y, 1], [x + bw, y, 1], [x + bw, y + bh, 1], [x, y + bh, 1]]) @ hom.T
+    corners = corners[:, :2] / corners[:, 2:]
+    (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
+    out = out.astype(np.float32) * rng.uniform(0.7, 1.3) + rng.uniform(-20, 20)
+    out = 255 * (np.clip(out, 0, 255) / 255) ** rng.uniform(0.7, 1.4)
+    if rng.random() < 0.5:
+        out = cv2.GaussianBlur(out, (0, 0), 1.0)
+    return np.clip(out, 0, 255).astype(np.uint8), np.array([x0, y0, x1 - x0, y1 - y0])
+
+
+def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
+    scores = np.concatenate([pos, neg])
+    ranks = np.argsort(np.argsort(scores, kind="stable"), kind="stable") + 1.0
+    return float((ranks[: len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("data")
+    ap.add_argument("--per-sequence", type=int, default=8)
+    ap.add_argument("--warps", type=int, default=5)
+    ap.add_argument("--config", default="fusion")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    cfg = load_config(args.config)
+    seg = SuperpixelSegmenter(cfg.superpixel_size)
+    rng = np.random.default_rng(args.seed)
+    gallery: dict[str, list[np.ndarray]] = {"shape": [], "color": [], "fused": []}
+    queries: dict[str, list[np.ndarray]] = {"shape": [], "color": [], "fused": []}
+    owner, seq_of = [], []
+    for s_id, seq in enumerate(load_otb(args.data)):
+        for i in np.linspace(0, len(seq) - 1, args.per_sequence).astype(int):
+            frame = seq.frame(int(i))
+            grey_image = bool(np.array_equal(frame[..., 0], frame[..., 1]))
+            crop, win = _object_crop(frame, seq.boxes[i], cfg.template_px)
+            d = _describe(crop, win, cfg, seg, grey_image)
+            for k in gallery:
+                gallery[k].append(getattr(d, k)[0])
+            seq_of.append(s_id)
+            for _ in range(args.warps):
+                wimg, wwin = _warp(crop, win, rng)
+                q = _describe(wimg, wwin, cfg, seg, grey_image)
+                for k in queries:
+                    queries[k].append(getattr(q, k)[0])
+                owner.append(len(gallery["fused"]) - 1)
+    owner_arr, seq_arr = np.array(owner), np.array(seq_of)
+    n = len(gallery["fused"])
+    print(f"{n} objects, {len(owner_arr)} warped queries ({args.warps} per object)\n")
+    print("| descriptor | pos mean ± std | neg mean ± std | gap | R@1 | R@5 | R@10 | AUC |")
+    print("|---|---|---|---|---|---|---|---|")
+    for k in ("shape", "color", "fused"):
+        g, q = np.stack(gallery[k]), np.stack(queries[k])
+        sim = q @ g.T  # (queries, objects)
+        pos = sim[np.arange(len(q)), owner_arr]
+        # the other frames of a sequence show the same target: neither negatives nor rivals
+        other = seq_arr[None, :] != seq_arr[owner_arr][:, None]
+        neg = sim[other]
+        rank = ((sim > pos[:, None]) & other).sum(axis=1)  # other objects scored above the true one
+        rec = [float(np.mean(rank < r)) for r in (1, 5, 10)]
+        print(
+            f"| {k} | {pos.mean():.3f} ± {pos.std():.3f} | {neg.mean():.3f} ± {neg.std():.3f} | "
+            f"{pos.mean() - neg.mean():.3f} | {rec[0]:.3f} | {rec[1]:.3f} | {rec[2]:.3f} | {_auc(pos, neg):.3f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

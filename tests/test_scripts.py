@@ -1,0 +1,42 @@
+"""The measurement scripts in scripts/ run (small settings; the figures go in the README)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _run(*args: str) -> str:
+    out = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+def test_bench_scoring() -> None:
+    out = _run(
+        str(SCRIPTS / "bench_scoring.py"),
+        "--sequences",
+        "5",
+        "--frames",
+        "50",
+        "--trackers",
+        "2",
+        "--repeats",
+        "1",
+    )
+    assert "| 5 seq x 50 frames x 2 trackers |" in out
+
+
+def test_bench_descriptors(otb_root: Path) -> None:
+    out = _run(
+        str(SCRIPTS / "bench_descriptors.py"), str(otb_root), "--per-sequence", "2", "--warps", "1"
+    )
+    assert "18 objects, 18 warped queries" in out and "| fused |" in out
+
+
+def test_bench_published(published: Path) -> None:
+    out = _run(str(SCRIPTS / "bench_published.py"), str(published), "--repeats", "1")
+    assert "AUC 0.5868, PR@20 0.7716" in out and "EAO 0.3355, A 0.5854, failures 63" in out

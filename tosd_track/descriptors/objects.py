@@ -1,0 +1,86 @@
+"""Describing object candidates: shape, colour and fused descriptors of masks, batched.
+
+This is the descriptor stage of the tracker (frames -> segmentation -> **descriptors** ->
+matching), also used on its own by ``scripts/bench_descriptors.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..config import TrackerConfig
+from .color import color_descriptors
+from .fusion import fuse
+from .shape import salient_points, shape_descriptors
+
+__all__ = ["ObjectDescriptors", "describe_masks"]
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectDescriptors:
+    """Unit descriptors of K objects: ``shape`` ``(K, Ds)``, ``color`` ``(K, Dc)``, ``fused``."""
+
+    shape: NDArray[np.float64]
+    color: NDArray[np.float64]
+    fused: NDArray[np.float64]
+
+
+def describe_masks(
+    grey: NDArray[np.uint8],
+    bin_index: NDArray[np.intp],
+    masks: NDArray[np.bool_],
+    windows: NDArray[np.float64],
+    cfg: TrackerConfig,
+    grey_image: bool = False,
+) -> ObjectDescriptors:
+    """Descriptors of objects given as masks ``(K, H, W)`` over one image.
+
+    Args:
+        grey: the image in grey levels (salient points).
+        bin_index: per-pixel HSV bin (:func:`~tosd_track.descriptors.hsv_bin_index`).
+        masks: the objects' masks.
+        windows: ``(K, 4)`` boxes ``x, y, w, h`` of the objects; the colour attention is a
+            Gaussian centred on each box (an object's outskirts are often background).
+        cfg: the configuration (descriptor sizes and weights).
+        grey_image: the image has no colour (value-only bins, no smoothing across hue).
+    """
+    k = len(windows)
+    n_bins = int(np.prod(cfg.color_bins))
+    h, w = grey.shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    cx = windows[:, 0, None, None] + windows[:, 2, None, None] / 2
+    cy = windows[:, 1, None, None] + windows[:, 3, None, None] / 2
+    att = np.exp(
+        -0.5
+        * (
+            ((xs[None] - cx) / (0.5 * windows[:, 2, None, None])) ** 2
+            + ((ys[None] - cy) / (0.5 * windows[:, 3, None, None])) ** 2
+        )
+    )
+    if cfg.w_color > 0:
+        color = color_descriptors(
+            bin_index, masks, att, n_bins, None if grey_image else cfg.color_bins
+        )
+    else:
+        color = np.zeros((k, 1))
+    if cfg.w_shape > 0:
+        p = cfg.shape_points
+        pts = np.zeros((k, p, 2))
+        wts = np.zeros((k, p))
+        for i in range(k):  # corner detection per mask (OpenCV); the descriptor is batched
+            q, qw = salient_points(grey, masks[i], p)
+            pts[i, : len(q)], wts[i, : len(q)] = q, qw
+        shape = shape_descriptors(
+            pts,
+            wts,
+            cfg.shape_radial_bins,
+            cfg.shape_angular_bins,
+            cfg.shape_neighbors,
+            cfg.shape_prune,
+        )
+    else:
+        shape = np.zeros((k, 1))
+    return ObjectDescriptors(shape, color, fuse(shape, color, cfg.w_shape, cfg.w_color))
