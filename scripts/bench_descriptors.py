@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tosd_track.config import load_config
 from tosd_track.datasets import load_otb
 from tosd_track.descriptors import hsv_bin_index
+from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import describe_masks
 from tosd_track.segmentation import SuperpixelSegmenter, candidate_masks
 
@@ -43,13 +44,20 @@ def _likelihood(idx: np.ndarray, window: np.ndarray, n_bins: int) -> np.ndarray:
     return ((fg + 1e-4) / (fg + bg + 2e-4))[idx].astype(np.float32)
 
 
-def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool):  # type: ignore[no-untyped-def]
+def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool, net=None):  # type: ignore[no-untyped-def]
+    """Hand-crafted descriptors, and the learned ones too when ``net`` is given."""
     n_bins = int(np.prod(cfg.color_bins))
     idx = hsv_bin_index(img, cfg.color_bins, grey_image)
     like = _likelihood(idx, window, n_bins)
     masks = candidate_masks(seg.segment(img), like, window[None], cfg.mask_likelihood)
     grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
-    return describe_masks(grey, idx, masks, window[None], cfg, grey_image)
+    out = {"hand": describe_masks(grey, idx, masks, window[None], cfg, grey_image)}
+    if net is not None:
+        import torch
+
+        with torch.no_grad():
+            out["learned"] = net(*prepare_inputs(img, masks, window[None], cfg, grey_image))
+    return out
 
 
 def _object_crop(frame: np.ndarray, box: np.ndarray, px: int) -> tuple[np.ndarray, np.ndarray]:
@@ -100,35 +108,46 @@ def main() -> None:
     ap.add_argument("--warps", type=int, default=5)
     ap.add_argument("--config", default="fusion")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--learned",
+        nargs="?",
+        const=str(WEIGHTS),
+        default=None,
+        help="also the learned descriptors (shipped weights, or a path)",
+    )
     args = ap.parse_args()
+    net = TOSDNet.load(args.learned) if args.learned else None
     cfg = load_config(args.config)
     seg = SuperpixelSegmenter(cfg.superpixel_size)
     rng = np.random.default_rng(args.seed)
-    gallery: dict[str, list[np.ndarray]] = {"shape": [], "color": [], "fused": []}
-    queries: dict[str, list[np.ndarray]] = {"shape": [], "color": [], "fused": []}
+    kinds = [("hand", k) for k in ("shape", "color", "fused")]
+    if net is not None:
+        kinds += [("learned", k) for k in ("shape", "color", "fused")]
+    gallery: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in kinds}
+    queries: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in kinds}
     owner, seq_of = [], []
     for s_id, seq in enumerate(load_otb(args.data)):
         for i in np.linspace(0, len(seq) - 1, args.per_sequence).astype(int):
             frame = seq.frame(int(i))
             grey_image = bool(np.array_equal(frame[..., 0], frame[..., 1]))
             crop, win = _object_crop(frame, seq.boxes[i], cfg.template_px)
-            d = _describe(crop, win, cfg, seg, grey_image)
-            for k in gallery:
-                gallery[k].append(getattr(d, k)[0])
+            d = _describe(crop, win, cfg, seg, grey_image, net)
+            for src, k in gallery:
+                gallery[(src, k)].append(np.asarray(getattr(d[src], k)[0]))
             seq_of.append(s_id)
             for _ in range(args.warps):
                 wimg, wwin = _warp(crop, win, rng)
-                q = _describe(wimg, wwin, cfg, seg, grey_image)
-                for k in queries:
-                    queries[k].append(getattr(q, k)[0])
-                owner.append(len(gallery["fused"]) - 1)
+                q = _describe(wimg, wwin, cfg, seg, grey_image, net)
+                for src, k in queries:
+                    queries[(src, k)].append(np.asarray(getattr(q[src], k)[0]))
+                owner.append(len(gallery[("hand", "fused")]) - 1)
     owner_arr, seq_arr = np.array(owner), np.array(seq_of)
-    n = len(gallery["fused"])
+    n = len(gallery[("hand", "fused")])
     print(f"{n} objects, {len(owner_arr)} warped queries ({args.warps} per object)\n")
     print("| descriptor | pos mean ± std | neg mean ± std | gap | R@1 | R@5 | R@10 | AUC |")
     print("|---|---|---|---|---|---|---|---|")
-    for k in ("shape", "color", "fused"):
-        g, q = np.stack(gallery[k]), np.stack(queries[k])
+    for src, k in kinds:
+        g, q = np.stack(gallery[(src, k)]), np.stack(queries[(src, k)])
         sim = q @ g.T  # (queries, objects)
         pos = sim[np.arange(len(q)), owner_arr]
         # the other frames of a sequence show the same target: neither negatives nor rivals
@@ -137,7 +156,7 @@ def main() -> None:
         rank = ((sim > pos[:, None]) & other).sum(axis=1)  # other objects scored above the true one
         rec = [float(np.mean(rank < r)) for r in (1, 5, 10)]
         print(
-            f"| {k} | {pos.mean():.3f} ± {pos.std():.3f} | {neg.mean():.3f} ± {neg.std():.3f} | "
+            f"| {k} ({src}) | {pos.mean():.3f} ± {pos.std():.3f} | {neg.mean():.3f} ± {neg.std():.3f} | "
             f"{pos.mean() - neg.mean():.3f} | {rec[0]:.3f} | {rec[1]:.3f} | {rec[2]:.3f} | {_auc(pos, neg):.3f} |"
         )
 

@@ -34,7 +34,7 @@ def test_bench_descriptors(otb_root: Path) -> None:
     out = _run(
         str(SCRIPTS / "bench_descriptors.py"), str(otb_root), "--per-sequence", "2", "--warps", "1"
     )
-    assert "18 objects, 18 warped queries" in out and "| fused |" in out
+    assert "18 objects, 18 warped queries" in out and "| fused (hand) |" in out
 
 
 def test_bench_published(published: Path) -> None:

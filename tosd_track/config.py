@@ -42,6 +42,7 @@ class TrackerConfig:
     w_color: float = 0.6
     w_descriptor: float = 0.3
     use_topology: bool = True
+    descriptor: str = "handcrafted"
     distractor_margin: float = 0.05
     # candidates and segmentation
     n_candidates: int = 5
@@ -118,6 +119,10 @@ class TrackerConfig:
             v = getattr(self, k)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"config {self.name!r}: {k} must be >= 0, got {v!r}")
+        if self.descriptor not in ("handcrafted", "learned"):
+            raise ConfigError(
+                f"config {self.name!r}: descriptor must be 'handcrafted' or 'learned', got {self.descriptor!r}"
+            )
         if self.w_shape + self.w_color <= 0:
             raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
         if self.w_color_map + self.w_template_map <= 0:

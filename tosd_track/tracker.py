@@ -166,7 +166,7 @@ class Tracker:
         self._tmpl = self._tmpl0.copy()
         like = self._likelihood(idx)
         labels = self.segmenter.segment(crop)
-        desc, _ = self._describe(grey, idx, like, labels, np.array([win]))
+        desc, _ = self._describe(crop, grey, idx, like, labels, np.array([win]))
         self._desc0 = desc[0]
         self._desc = desc[0].copy()
         self._ready = True
@@ -204,7 +204,7 @@ class Tracker:
             [[px - self._tw / 2, py - self._th / 2, self._tw, self._th] for px, py in peaks]
         )
         labels = self.segmenter.segment(crop)
-        desc, masks = self._describe(grey, idx, like, labels, wins)
+        desc, masks = self._describe(crop, grey, idx, like, labels, wins)
         sim = 0.5 * similarity(desc, self._desc0) + 0.5 * similarity(desc, self._desc)
         dense_at = np.array([total[int(py), int(px)] for px, py in peaks])
         score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
@@ -299,6 +299,7 @@ class Tracker:
 
     def _describe(
         self,
+        crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
         like: NDArray[np.float32],
@@ -307,6 +308,14 @@ class Tracker:
     ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Fused descriptors ``(K, D)`` and object masks ``(K, H, W)`` of the candidate windows."""
         masks = candidate_masks(labels, like, wins, self.config.mask_likelihood)
+        if self.config.descriptor == "learned":
+            import torch
+
+            from .descriptors.learned import prepare_inputs, shipped_model
+
+            with torch.no_grad():
+                out = shipped_model()(*prepare_inputs(crop, masks, wins, self.config, self._grey))
+            return out.fused.numpy().astype(np.float64), masks
         return describe_masks(grey, idx, masks, wins, self.config, self._grey).fused, masks
 
     def _estimate_scale(self, img: NDArray[np.uint8], cx: float, cy: float) -> None:
