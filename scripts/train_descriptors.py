@@ -180,6 +180,12 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=WEIGHTS)
+    ap.add_argument(
+        "--fusion",
+        choices=["mlp", "weighted"],
+        default="weighted",
+        help="fusion head: learned weights of the two descriptors (default) or an MLP",
+    )
     args = ap.parse_args()
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)
@@ -188,7 +194,7 @@ def main() -> None:
     cfg = load_config("fusion")
     t0 = time.perf_counter()
     objects = collect_objects(args.vot, cfg.template_px, rng)
-    config = {"hist_bins": int(np.prod(cfg.color_bins))}
+    config = {"hist_bins": int(np.prod(cfg.color_bins)), "fusion": args.fusion}
     net = TOSDNet(**config)
     opt = torch.optim.Adam(net.parameters(), lr=2e-3)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, args.steps)

@@ -83,5 +83,5 @@ def test_one_training_step_lowers_the_loss_on_a_tiny_batch() -> None:
         opt.zero_grad()
         loss.backward()
         opt.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     assert all(math.isfinite(x) for x in losses) and losses[-1] < losses[0]

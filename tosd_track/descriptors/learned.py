@@ -63,8 +63,10 @@ class TOSDNet(nn.Module):
         neighbors: int = 4,
         layers: int = 2,
         prune: float = 0.1,
+        fusion: str = "mlp",
     ) -> None:
         super().__init__()
+        self.fusion_kind = fusion
         self.k, self.prune = neighbors, prune
         # centre pooling: importance of each point from rotation-invariant cues
         self.attn = _mlp(5, 32, 1)
@@ -75,7 +77,10 @@ class TOSDNet(nn.Module):
         self.upd = nn.ModuleList([_mlp(2 * width, width) for _ in range(layers)])
         self.shape_head = _mlp(2 * width + 3, width, out)
         self.color_head = _mlp(hist_bins, 128, out)
-        self.fusion = _mlp(2 * out, 2 * out, out)
+        if fusion == "mlp":
+            self.fusion = _mlp(2 * out, 2 * out, out)
+        else:  # "weighted": the two unit descriptors concatenated with learned weights
+            self.fusion_logits = nn.Parameter(torch.zeros(2))
 
     def forward(
         self, points: torch.Tensor, weights: torch.Tensor, colours: torch.Tensor, hist: torch.Tensor
@@ -144,7 +149,11 @@ class TOSDNet(nn.Module):
         centre_edges = torch.stack([(a * rn).sum(1), (a * rn.pow(2)).sum(1), vf.sum(1) / p], -1)
         shape = F.normalize(self.shape_head(torch.cat([pooled, centre_edges], -1)), dim=-1)
         color = F.normalize(self.color_head(hist), dim=-1)
-        fused = F.normalize(self.fusion(torch.cat([shape, color], -1)), dim=-1)
+        if self.fusion_kind == "mlp":
+            fused = F.normalize(self.fusion(torch.cat([shape, color], -1)), dim=-1)
+        else:
+            wsc = torch.softmax(self.fusion_logits, 0).sqrt()
+            fused = F.normalize(torch.cat([wsc[0] * shape, wsc[1] * color], -1), dim=-1)
         return LearnedTOSD(shape, color, fused, centre, h, keep)
 
     @classmethod
