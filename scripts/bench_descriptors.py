@@ -142,6 +142,27 @@ def main() -> None:
                     queries[(src, k)].append(np.asarray(getattr(q[src], k)[0]))
                 owner.append(len(gallery[("hand", "fused")]) - 1)
     owner_arr, seq_arr = np.array(owner), np.array(seq_of)
+    if net is not None:
+        # inference time of the learned model, batched as the tracker batches a frame's candidates
+        import time
+
+        import torch
+
+        torch.set_num_threads(1)
+        crop, win = _object_crop(
+            load_otb(args.data)[0].frame(0), load_otb(args.data)[0].boxes[0], cfg.template_px
+        )
+        masks = np.repeat(np.ones(crop.shape[:2], bool)[None], 5, axis=0)
+        inputs = prepare_inputs(crop, masks, np.repeat(win[None], 5, axis=0), cfg)
+        with torch.no_grad():
+            t0 = time.perf_counter()
+            for _ in range(50):
+                net(*inputs)
+            per = (time.perf_counter() - t0) / 250 * 1000
+        print(
+            f"learned model: {sum(p.numel() for p in net.parameters()):,} parameters, "
+            f"{per:.2f} ms per object (batches of 5, one thread)"
+        )
     n = len(gallery[("hand", "fused")])
     print(f"{n} objects, {len(owner_arr)} warped queries ({args.warps} per object)\n")
     print("| descriptor | pos mean ± std | neg mean ± std | gap | R@1 | R@5 | R@10 | AUC |")

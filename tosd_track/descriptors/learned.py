@@ -53,7 +53,7 @@ class LearnedTOSD:
 
 
 class TOSDNet(nn.Module):
-    """Shape GNN + colour branch + fusion head; about 0.1 M parameters."""
+    """Shape GNN + colour branch + fusion head; about 0.11 M parameters (0.14 M with the MLP head)."""
 
     def __init__(
         self,
