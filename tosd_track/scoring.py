@@ -81,6 +81,15 @@ def tracker_dirs(
     return [(p, p.name) for p in dirs]
 
 
+def _note_missing(res: ScoredSet, name: str, n_sequences: int) -> None:
+    gone = res.missing.get(name)
+    if gone:
+        _note(
+            res.warnings,
+            f"{name}: no results for {len(gone)} of {n_sequences} sequences: {', '.join(gone)}",
+        )
+
+
 def _note(out: list[str], text: str) -> None:
     out.append(text)
     warnings.warn(text, stacklevel=3)
@@ -122,12 +131,7 @@ def score_otb_results(
             fps = fps_from_times(read_times(times)) if times else None
             if fps is not None:
                 res.fps.setdefault(name, {})[seq.name] = fps
-        if name in res.missing:
-            m = res.missing[name]
-            _note(
-                notes,
-                f"{name}: no results for {len(m)} of {len(sequences)} sequences: {', '.join(m)}",
-            )
+        _note_missing(res, name, len(sequences))
         if names:
             res.scores[name] = evaluate_ope(preds, gts, names, attrs)
     return res
@@ -163,12 +167,7 @@ def score_vot_results(
             fps = fps_from_times(read_times(tfile)) if tfile.is_file() else None
             if fps is not None:
                 res.fps.setdefault(name, {})[seq.name] = fps
-        if name in res.missing:
-            m = res.missing[name]
-            _note(
-                notes,
-                f"{name}: no results for {len(m)} of {len(sequences)} sequences: {', '.join(m)}",
-            )
+        _note_missing(res, name, len(sequences))
         if not names:
             continue
         with warnings.catch_warnings():

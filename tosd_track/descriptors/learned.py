@@ -210,6 +210,7 @@ def prepare_inputs(
     import numpy as np
 
     from .color import color_descriptors, hsv_bin_index
+    from .objects import window_attention
     from .shape import salient_points
 
     grey = np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
@@ -220,16 +221,7 @@ def prepare_inputs(
     n_bins = int(np.prod(cfg.color_bins))
     k, p = len(masks), cfg.shape_points
     h, w = grey.shape
-    ys, xs = np.mgrid[0:h, 0:w]
-    cx = windows[:, 0, None, None] + windows[:, 2, None, None] / 2
-    cy = windows[:, 1, None, None] + windows[:, 3, None, None] / 2
-    att = np.exp(
-        -0.5
-        * (
-            ((xs[None] - cx) / (0.5 * windows[:, 2, None, None])) ** 2
-            + ((ys[None] - cy) / (0.5 * windows[:, 3, None, None])) ** 2
-        )
-    )
+    att = window_attention((h, w), windows)
     hist = color_descriptors(idx, masks, att, n_bins, None if grey_image else cfg.color_bins)
     pts = np.zeros((k, p, 2), np.float32)
     wts = np.zeros((k, p), np.float32)

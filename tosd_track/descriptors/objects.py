@@ -16,7 +16,7 @@ from .color import color_descriptors
 from .fusion import fuse
 from .shape import salient_points, shape_descriptors
 
-__all__ = ["ObjectDescriptors", "describe_masks"]
+__all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,6 +26,22 @@ class ObjectDescriptors:
     shape: NDArray[np.float64]
     color: NDArray[np.float64]
     fused: NDArray[np.float64]
+
+
+def window_attention(shape: tuple[int, int], windows: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per-object pixel attention ``(K, H, W)``: a Gaussian centred on each box ``x, y, w, h``
+    with half its size as standard deviation (an object's outskirts are often background)."""
+    h, w = shape
+    ys, xs = np.mgrid[0:h, 0:w]
+    cx = windows[:, 0, None, None] + windows[:, 2, None, None] / 2
+    cy = windows[:, 1, None, None] + windows[:, 3, None, None] / 2
+    return np.exp(
+        -0.5
+        * (
+            ((xs[None] - cx) / (0.5 * windows[:, 2, None, None])) ** 2
+            + ((ys[None] - cy) / (0.5 * windows[:, 3, None, None])) ** 2
+        )
+    )
 
 
 def describe_masks(
@@ -49,17 +65,7 @@ def describe_masks(
     """
     k = len(windows)
     n_bins = int(np.prod(cfg.color_bins))
-    h, w = grey.shape
-    ys, xs = np.mgrid[0:h, 0:w]
-    cx = windows[:, 0, None, None] + windows[:, 2, None, None] / 2
-    cy = windows[:, 1, None, None] + windows[:, 3, None, None] / 2
-    att = np.exp(
-        -0.5
-        * (
-            ((xs[None] - cx) / (0.5 * windows[:, 2, None, None])) ** 2
-            + ((ys[None] - cy) / (0.5 * windows[:, 3, None, None])) ** 2
-        )
-    )
+    att = window_attention(grey.shape, windows)
     if cfg.w_color > 0:
         color = color_descriptors(
             bin_index, masks, att, n_bins, None if grey_image else cfg.color_bins
