@@ -13,7 +13,6 @@ import argparse
 import resource
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import cv2
@@ -23,27 +22,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_otb
 from tosd_track.metrics.ope import evaluate_ope
-from tosd_track.tracker import Tracker
-from trackers.opencv import OpenCVTracker
-
-
-def make(name: str) -> object:
-    kind, _, arg = name.partition(":")
-    return Tracker(arg) if kind == "tosd" else OpenCVTracker(arg)
-
-
-def run(tracker: object, seq) -> tuple[np.ndarray, float]:  # type: ignore[no-untyped-def]
-    boxes = np.zeros((len(seq), 4))
-    spent = 0.0
-    for i, frame in enumerate(seq.iter_frames()):
-        t0 = time.perf_counter()
-        if i == 0:
-            tracker.init(frame, seq.init_box)  # type: ignore[attr-defined]
-            boxes[0] = seq.init_box
-        else:
-            boxes[i] = tracker.update(frame).box  # type: ignore[attr-defined]
-        spent += time.perf_counter() - t0
-    return boxes, len(seq) / spent
+from tosd_track.registry import make_tracker
+from tosd_track.runner import run_ope
 
 
 def main() -> None:
@@ -66,7 +46,8 @@ def main() -> None:
     for name in args.trackers:
         results[name] = {}
         for seq in seqs:
-            results[name][seq.name] = run(make(name), seq)
+            boxes, times = run_ope(make_tracker(name), seq)
+            results[name][seq.name] = (boxes, len(seq) / float(times.sum()))
             print(
                 f"  {name} {seq.name}: {results[name][seq.name][1]:.0f} fps",
                 file=sys.stderr,
