@@ -30,26 +30,15 @@ from tosd_track.datasets import load_otb
 from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import describe_masks
-from tosd_track.segmentation import SuperpixelSegmenter, candidate_masks
+from tosd_track.segmentation import SuperpixelSegmenter, segment_object
 
 CROP = 2.5  # context around the object, in object sizes
 
 
-def _likelihood(idx: np.ndarray, window: np.ndarray, n_bins: int) -> np.ndarray:
-    inside = np.zeros(idx.shape, dtype=bool)
-    x, y, w, h = np.round(window).astype(int)
-    inside[max(y, 0) : y + h, max(x, 0) : x + w] = True
-    fg = np.bincount(idx[inside], minlength=n_bins) / max(inside.sum(), 1)
-    bg = np.bincount(idx[~inside], minlength=n_bins) / max((~inside).sum(), 1)
-    return ((fg + 1e-4) / (fg + bg + 2e-4))[idx].astype(np.float32)
-
-
 def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool, net=None):  # type: ignore[no-untyped-def]
     """Hand-crafted descriptors, and the learned ones too when ``net`` is given."""
-    n_bins = int(np.prod(cfg.color_bins))
     idx = hsv_bin_index(img, cfg.color_bins, grey_image)
-    like = _likelihood(idx, window, n_bins)
-    masks = candidate_masks(seg.segment(img), like, window[None], cfg.mask_likelihood)
+    masks = segment_object(img, window, seg, cfg.color_bins, cfg.mask_likelihood, grey_image)[None]
     grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     out = {"hand": describe_masks(grey, idx, masks, window[None], cfg, grey_image)}
     if net is not None:
@@ -73,7 +62,9 @@ def _object_crop(frame: np.ndarray, box: np.ndarray, px: int) -> tuple[np.ndarra
 
 def _warp(
     img: np.ndarray, win: np.ndarray, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A random homography and photometric change of ``img``: the warped image, the box around
+    the warped window ``win``, and the 3x3 homography (image -> warped image)."""
     h, w = img.shape[:2]
     c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
     a, s = np.deg2rad(rng.uniform(-30, 30)), rng.uniform(0.8, 1.25)
@@ -92,7 +83,7 @@ def _warp(
     out = 255 * (np.clip(out, 0, 255) / 255) ** rng.uniform(0.7, 1.4)
     if rng.random() < 0.5:
         out = cv2.GaussianBlur(out, (0, 0), 1.0)
-    return np.clip(out, 0, 255).astype(np.uint8), np.array([x0, y0, x1 - x0, y1 - y0])
+    return np.clip(out, 0, 255).astype(np.uint8), np.array([x0, y0, x1 - x0, y1 - y0]), hom
 
 
 def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
@@ -136,7 +127,7 @@ def main() -> None:
                 gallery[(src, k)].append(np.asarray(getattr(d[src], k)[0]))
             seq_of.append(s_id)
             for _ in range(args.warps):
-                wimg, wwin = _warp(crop, win, rng)
+                wimg, wwin, _ = _warp(crop, win, rng)
                 q = _describe(wimg, wwin, cfg, seg, grey_image, net)
                 for src, k in queries:
                     queries[(src, k)].append(np.asarray(getattr(q[src], k)[0]))
@@ -168,18 +159,33 @@ def main() -> None:
     print("| descriptor | pos mean ± std | neg mean ± std | gap | R@1 | R@5 | R@10 | AUC |")
     print("|---|---|---|---|---|---|---|---|")
     for src, k in kinds:
-        g, q = np.stack(gallery[(src, k)]), np.stack(queries[(src, k)])
-        sim = q @ g.T  # (queries, objects)
-        pos = sim[np.arange(len(q)), owner_arr]
-        # the other frames of a sequence show the same target: neither negatives nor rivals
-        other = seq_arr[None, :] != seq_arr[owner_arr][:, None]
-        neg = sim[other]
-        rank = ((sim > pos[:, None]) & other).sum(axis=1)  # other objects scored above the true one
-        rec = [float(np.mean(rank < r)) for r in (1, 5, 10)]
-        print(
-            f"| {k} ({src}) | {pos.mean():.3f} ± {pos.std():.3f} | {neg.mean():.3f} ± {neg.std():.3f} | "
-            f"{pos.mean() - neg.mean():.3f} | {rec[0]:.3f} | {rec[1]:.3f} | {rec[2]:.3f} | {_auc(pos, neg):.3f} |"
+        m = matching_metrics(
+            np.stack(gallery[(src, k)]), np.stack(queries[(src, k)]), owner_arr, seq_arr
         )
+        print(
+            f"| {k} ({src}) | {m['pos'].mean():.3f} ± {m['pos'].std():.3f} | "
+            f"{m['neg'].mean():.3f} ± {m['neg'].std():.3f} | {m['gap']:.3f} | {m['r1']:.3f} | "
+            f"{m['r5']:.3f} | {m['r10']:.3f} | {m['auc']:.3f} |"
+        )
+
+
+def matching_metrics(
+    gallery: np.ndarray, queries: np.ndarray, owner: np.ndarray, seq_of: np.ndarray
+) -> dict:  # type: ignore[type-arg]
+    """Similarities of positive and negative pairs, their gap, Recall@1/5/10 and ROC AUC.
+
+    ``gallery`` ``(N, D)`` and ``queries`` ``(Q, D)`` unit descriptors; ``owner[q]`` is the
+    object query ``q`` was warped from; ``seq_of[n]`` the sequence of object ``n``.
+    """
+    sim = queries @ gallery.T  # (queries, objects)
+    pos = sim[np.arange(len(queries)), owner]
+    # the other frames of a sequence show the same target: neither negatives nor rivals
+    other = seq_of[None, :] != seq_of[owner][:, None]
+    neg = sim[other]
+    rank = ((sim > pos[:, None]) & other).sum(axis=1)  # other objects scored above the true one
+    out = {"pos": pos, "neg": neg, "gap": float(pos.mean() - neg.mean()), "auc": _auc(pos, neg)}
+    out.update({f"r{r}": float(np.mean(rank < r)) for r in (1, 5, 10)})
+    return out
 
 
 if __name__ == "__main__":

@@ -33,10 +33,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.config import load_config
 from tosd_track.datasets import load_vot
-from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, n_parameters, prepare_inputs
 from tosd_track.descriptors.losses import object_level_loss, point_level_loss
-from tosd_track.segmentation import SuperpixelSegmenter, candidate_masks
+from tosd_track.segmentation import SuperpixelSegmenter, segment_object
 
 SKIMAGE = (
     "astronaut",
@@ -99,28 +98,29 @@ def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) ->
             objects.append((*_crop(img, mask, box, px), grey_image))
     if vot_root is not None:
         seg = SuperpixelSegmenter(cfg.superpixel_size)
-        n_bins = int(np.prod(cfg.color_bins))
         for seq in load_vot(vot_root):
             for i in range(0, len(seq), 5):
                 frame = seq.frame(i)
                 crop, _, win = _crop(
                     frame, np.zeros(frame.shape[:2], bool), np.array(seq.boxes[i]), px
                 )
-                idx = hsv_bin_index(crop, cfg.color_bins, False)
-                inside = np.zeros(idx.shape, bool)
-                x, y, w, h = np.round(win).astype(int)
-                inside[max(y, 0) : y + h, max(x, 0) : x + w] = True
-                fg = np.bincount(idx[inside], minlength=n_bins) / max(inside.sum(), 1)
-                bg = np.bincount(idx[~inside], minlength=n_bins) / max((~inside).sum(), 1)
-                like = ((fg + 1e-4) / (fg + bg + 2e-4))[idx].astype(np.float32)
-                mask = candidate_masks(seg.segment(crop), like, win[None], cfg.mask_likelihood)[0]
+                mask = segment_object(crop, win, seg, cfg.color_bins, cfg.mask_likelihood)
                 objects.append((crop, mask, win, False))
     return objects
 
 
 def random_view(
-    img: np.ndarray, mask: np.ndarray, rng: np.random.Generator
+    img: np.ndarray,
+    mask: np.ndarray,
+    rng: np.random.Generator,
+    resegment: tuple | None = None,  # type: ignore[type-arg]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A random homography + photometric change of an object: image, mask, box, homography.
+
+    With ``resegment = (segmenter, cfg, grey_image)`` the view's mask is cut out again by the
+    segmenter in the warped image (as the tracker and the descriptor study see it) instead of
+    being the warped mask, so the shape branch learns to live with segmentation noise.
+    """
     h, w = img.shape[:2]
     c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
     a, s = np.deg2rad(rng.uniform(-45, 45)), np.exp(rng.uniform(np.log(0.75), np.log(1.33)))
@@ -138,7 +138,11 @@ def random_view(
         out = cv2.GaussianBlur(out, (0, 0), rng.uniform(0.5, 1.5))
     ys, xs = np.nonzero(mk) if mk.any() else (np.array([h // 2]), np.array([w // 2]))
     win = np.array([xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1], float)
-    return np.clip(out, 0, 255).astype(np.uint8), mk, win, hom
+    view = np.clip(out, 0, 255).astype(np.uint8)
+    if resegment is not None:
+        seg, cfg, grey_image = resegment
+        mk = segment_object(view, win, seg, cfg.color_bins, cfg.mask_likelihood, grey_image)
+    return view, mk, win, hom
 
 
 def _hull_iou(p: np.ndarray, q: np.ndarray) -> float:
@@ -150,14 +154,16 @@ def _hull_iou(p: np.ndarray, q: np.ndarray) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator, seg=None):  # type: ignore[no-untyped-def]
     from tosd_track.descriptors.shape import salient_points
 
     anchors, positives, matched, low = [], [], [], []
     for i in ids:
         crop, mask, win, grey_image = objects[i]
         a = prepare_inputs(crop, mask[None], win[None], cfg, grey_image)
-        img_b, mask_b, win_b, hom = random_view(crop, mask, rng)
+        img_b, mask_b, win_b, hom = random_view(
+            crop, mask, rng, None if seg is None else (seg, cfg, grey_image)
+        )
         b = prepare_inputs(img_b, mask_b[None], win_b[None], cfg, grey_image)
         pa = a[0][0][a[1][0] > 0].numpy()
         mapped = cv2.perspectiveTransform(pa[None].astype(np.float64), hom)[0] if len(pa) else pa
@@ -186,6 +192,11 @@ def main() -> None:
         default="weighted",
         help="fusion head: learned weights of the two descriptors (default) or an MLP",
     )
+    ap.add_argument(
+        "--warped-masks",
+        action="store_true",
+        help="positive views keep the warped mask instead of being segmented again",
+    )
     args = ap.parse_args()
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)
@@ -194,6 +205,7 @@ def main() -> None:
     cfg = load_config("fusion")
     t0 = time.perf_counter()
     objects = collect_objects(args.vot, cfg.template_px, rng)
+    seg = None if args.warped_masks else SuperpixelSegmenter(cfg.superpixel_size)
     config = {"hist_bins": int(np.prod(cfg.color_bins)), "fusion": args.fusion}
     net = TOSDNet(**config)
     opt = torch.optim.Adam(net.parameters(), lr=2e-3)
@@ -203,7 +215,7 @@ def main() -> None:
     )
     for step in range(1, args.steps + 1):
         ids = rng.choice(len(objects), size=min(args.batch, len(objects)), replace=False)
-        a, b, m, low = batch(objects, ids, cfg, rng)
+        a, b, m, low = batch(objects, ids, cfg, rng, seg)
         oa, ob, om = net(*a), net(*b), net(*m)
         obj = object_level_loss(oa, ob, alpha=1.0, beta=0.7)
         point = point_level_loss(oa, om, (a[1] > 0) & (m[1] > 0))

@@ -55,6 +55,7 @@ class TrackerConfig:
     shape_points: int = 32
     shape_neighbors: int = 3
     shape_prune: float = 0.2
+    salient_detector: str = "gftt"
     # motion
     velocity_decay: float = 0.7
     process_noise: float = 0.05
@@ -122,6 +123,12 @@ class TrackerConfig:
         if self.descriptor not in ("handcrafted", "learned"):
             raise ConfigError(
                 f"config {self.name!r}: descriptor must be 'handcrafted' or 'learned', got {self.descriptor!r}"
+            )
+        from .descriptors.keypoints import DETECTORS
+
+        if self.salient_detector not in DETECTORS:
+            raise ConfigError(
+                f"config {self.name!r}: salient_detector must be one of {', '.join(DETECTORS)}, got {self.salient_detector!r}"
             )
         if self.w_shape + self.w_color <= 0:
             raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")

@@ -15,7 +15,13 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Segmenter", "SuperpixelSegmenter", "candidate_masks"]
+__all__ = [
+    "Segmenter",
+    "SuperpixelSegmenter",
+    "candidate_masks",
+    "segment_object",
+    "window_likelihood",
+]
 
 
 @runtime_checkable
@@ -79,3 +85,33 @@ def candidate_masks(
     small = area < 0.15 * windows[:, 2] * windows[:, 3]
     chosen[small] = mostly[small]
     return chosen[:, labels]
+
+
+def window_likelihood(
+    bin_index: NDArray[np.intp], window: NDArray[np.float64], n_bins: int
+) -> NDArray[np.float32]:
+    """Per-pixel colour likelihood of belonging to the object in ``window`` (``x, y, w, h``):
+    its colour histogram inside the window against the rest of the image, ``(H, W)`` in [0, 1]."""
+    inside = np.zeros(bin_index.shape, dtype=bool)
+    x, y, w, h = np.round(window).astype(int)
+    inside[max(y, 0) : y + h, max(x, 0) : x + w] = True
+    fg = np.bincount(bin_index[inside], minlength=n_bins) / max(inside.sum(), 1)
+    bg = np.bincount(bin_index[~inside], minlength=n_bins) / max((~inside).sum(), 1)
+    return ((fg + 1e-4) / (fg + bg + 2e-4))[bin_index].astype(np.float32)
+
+
+def segment_object(
+    image: NDArray[np.uint8],
+    window: NDArray[np.float64],
+    segmenter: Segmenter,
+    color_bins: tuple[int, int, int],
+    threshold: float,
+    grey_image: bool = False,
+) -> NDArray[np.bool_]:
+    """The mask ``(H, W)`` of the object in ``window`` of a BGR image, cut out as the tracker
+    does at its first frame: superpixels grouped by the window's colour likelihood."""
+    from .descriptors.color import hsv_bin_index
+
+    idx = hsv_bin_index(image, color_bins, grey_image)
+    like = window_likelihood(idx, window, int(np.prod(color_bins)))
+    return candidate_masks(segmenter.segment(image), like, window[None], threshold)[0]

@@ -210,8 +210,8 @@ def prepare_inputs(
     import numpy as np
 
     from .color import color_descriptors, hsv_bin_index
+    from .keypoints import detect_salient_points
     from .objects import window_attention
-    from .shape import salient_points
 
     grey = np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV).astype(np.float32) / np.array(
@@ -226,9 +226,12 @@ def prepare_inputs(
     pts = np.zeros((k, p, 2), np.float32)
     wts = np.zeros((k, p), np.float32)
     col = np.zeros((k, p, 3), np.float32)
+    if points is None:
+        det_pts, det_wts = detect_salient_points(grey, masks, p, cfg.salient_detector)
     for i in range(k):
         if points is None:
-            q, qw = salient_points(grey, masks[i], p)
+            keep = det_wts[i] > 0
+            q, qw = det_pts[i][keep], det_wts[i][keep]
         else:
             q = points[i][:p]
             qw = np.ones(len(q))

@@ -14,7 +14,8 @@ from numpy.typing import NDArray
 from ..config import TrackerConfig
 from .color import color_descriptors
 from .fusion import fuse
-from .shape import salient_points, shape_descriptors
+from .keypoints import detect_salient_points
+from .shape import shape_descriptors
 
 __all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]
 
@@ -73,12 +74,7 @@ def describe_masks(
     else:
         color = np.zeros((k, 1))
     if cfg.w_shape > 0:
-        p = cfg.shape_points
-        pts = np.zeros((k, p, 2))
-        wts = np.zeros((k, p))
-        for i in range(k):  # corner detection per mask (OpenCV); the descriptor is batched
-            q, qw = salient_points(grey, masks[i], p)
-            pts[i, : len(q)], wts[i, : len(q)] = q, qw
+        pts, wts = detect_salient_points(grey, masks, cfg.shape_points, cfg.salient_detector)
         shape = shape_descriptors(
             pts,
             wts,

@@ -1,8 +1,9 @@
 """Shape descriptor (paper §3.2.1–3.2.2): a centre-rooted graph of salient points in polar
 coordinates, weak edges pruned, aggregated into a fixed-length, rotation-invariant vector.
 
-* salient points: Shi-Tomasi corners inside the mask, plus mask-contour samples (so a
-  textureless object still has a shape), each with an importance weight;
+* salient points: corners inside the mask (:mod:`.keypoints`: OpenCV Shi-Tomasi by default),
+  plus mask-contour samples (so a textureless object still has a shape), each with an
+  importance weight;
 * centre pooling: the object centre is the importance-weighted mean of the points (attention),
   not the plain mean;
 * centre -> point edges: ``(r, theta)`` with ``r`` normalized by the object's RMS radius,
@@ -16,43 +17,25 @@ coordinates, weak edges pruned, aggregated into a fixed-length, rotation-invaria
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
+
+from .keypoints import detect_salient_points
 
 __all__ = ["attention_centre", "salient_points", "shape_descriptors"]
 
 
 def salient_points(
-    grey: NDArray[np.uint8], mask: NDArray[np.bool_], n_points: int
+    grey: NDArray[np.uint8], mask: NDArray[np.bool_], n_points: int, detector: str = "gftt"
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Up to ``n_points`` salient points ``(P, 2)`` (x, y) of a mask and their weights ``(P,)``.
+    """Up to ``n_points`` salient points ``(P, 2)`` (x, y) of one mask and their weights ``(P,)``.
 
-    Half are corners inside the mask (weight: corner quality), the rest contour samples of the
-    mask (weight 0.5: outline matters, but less than stable interior structure).
+    Interior points of ``detector`` then contour samples; see
+    :func:`~tosd_track.descriptors.keypoints.detect_salient_points` (the batched form).
     """
-    m8 = mask.astype(np.uint8)
-    pts: list[NDArray[np.float64]] = []
-    wts: list[NDArray[np.float64]] = []
-    if m8.any():
-        corners = cv2.goodFeaturesToTrack(
-            grey, maxCorners=n_points // 2, qualityLevel=0.01, minDistance=2, mask=m8
-        )
-        if corners is not None:
-            c = corners.reshape(-1, 2).astype(np.float64)
-            pts.append(c)
-            wts.append(np.linspace(0.6, 0.3, len(c)))  # returned strongest first
-        contours, _ = cv2.findContours(m8, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if contours:
-            cnt = max(contours, key=len).reshape(-1, 2).astype(np.float64)
-            n_c = min(len(cnt), n_points - sum(len(p) for p in pts))
-            if n_c > 0:
-                idx = np.linspace(0, len(cnt), n_c, endpoint=False).astype(int)
-                pts.append(cnt[idx])
-                wts.append(np.full(n_c, 1.0))
-    if not pts:
-        return np.zeros((0, 2)), np.zeros(0)
-    return np.concatenate(pts), np.concatenate(wts)
+    pts, wts = detect_salient_points(grey, mask[None], n_points, detector)
+    keep = wts[0] > 0
+    return pts[0][keep], wts[0][keep]
 
 
 def attention_centre(
