@@ -60,8 +60,11 @@ def test_brightness_keeps_the_colour_descriptor() -> None:
             cv2.COLOR_HSV2BGR,
         )
         c = net(*prepare_inputs(hue, mask, win, cfg))
-    assert float((a.color * b.color).sum()) > 0.9
-    assert float((a.color * c.color).sum()) < float((a.color * b.color).sum())
+    bright, hue_sim = float((a.color * b.color).sum()), float((a.color * c.color).sum())
+    # the brightening moves the value 180 -> 203 across a value-bin edge (192), so the histogram
+    # itself changes; stated tolerance 0.85 (unrelated objects average about 0.0, positives 0.88)
+    assert bright > 0.85
+    assert hue_sim < bright - 0.4
 
 
 def test_shipped_weights_load_without_download() -> None:

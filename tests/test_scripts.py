@@ -40,3 +40,18 @@ def test_bench_descriptors(otb_root: Path) -> None:
 def test_bench_published(published: Path) -> None:
     out = _run(str(SCRIPTS / "bench_published.py"), str(published), "--repeats", "1")
     assert "AUC 0.5868, PR@20 0.7716" in out and "EAO 0.3355, A 0.5854, failures 63" in out
+
+
+def test_bench_salient_points(otb_root: Path) -> None:
+    out = _run(
+        str(SCRIPTS / "bench_salient_points.py"),
+        str(otb_root),
+        "--per-sequence",
+        "1",
+        "--warps",
+        "1",
+        "--detectors",
+        "gftt",
+        "harris",
+    )
+    assert "9 objects, 1 warps each" in out and "| gftt |" in out and "| harris |" in out
