@@ -6,7 +6,7 @@ import numpy as np
 
 from tosd_track.datasets import Sequence, load_otb
 from tosd_track.metrics.vot import FAILURE, INIT, REGION, UNKNOWN
-from tosd_track.runner import run_ope, run_supervised
+from tosd_track.runner import SRE_PERTURBATIONS, run_ope, run_supervised, sre_init_boxes
 from tosd_track.tracker import Tracker, TrackResult
 
 from .conftest import write_images
@@ -47,3 +47,26 @@ def test_ope_run_on_real_sequence(otb_root: Path) -> None:
     boxes, times = run_ope(Tracker("fusion"), seq)
     assert boxes.shape == (len(seq), 4) and np.isfinite(boxes).all()
     assert (boxes[0] == seq.boxes[0]).all() and len(times) == len(seq)
+
+
+def test_sre_boxes_follow_otb() -> None:
+    boxes = np.array(sre_init_boxes((10.0, 20.0, 40.0, 20.0)))
+    assert len(boxes) == len(SRE_PERTURBATIONS) == 12
+    centres = boxes[:, :2] + boxes[:, 2:] / 2
+    # 8 shifts by 10% of the size (4 px in x, 2 px in y), size kept; then 4 scalings, centre kept
+    shifts = centres[:8] - (30.0, 30.0)
+    assert set(map(tuple, np.round(shifts, 9))) == {
+        (dx, dy) for dx in (-4.0, 0.0, 4.0) for dy in (-2.0, 0.0, 2.0) if (dx, dy) != (0.0, 0.0)
+    }
+    assert np.allclose(boxes[:8, 2:], (40, 20))
+    assert np.allclose(centres[8:], (30, 30))
+    assert np.allclose(boxes[8:, 2] / 40, (0.8, 0.9, 1.1, 1.2))
+
+
+def test_ope_from_a_given_first_box(tmp_path: Path) -> None:
+    seq = _seq(tmp_path)
+    start = tuple(seq.boxes[0] + (1, 0, 0, 0))
+    gt = seq.boxes.copy()
+    gt[0] = start
+    boxes, _ = run_ope(_Scripted(gt, set()), seq, start)
+    assert tuple(boxes[0]) == start and (boxes[1:] == seq.boxes[1:]).all()

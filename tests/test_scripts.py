@@ -55,3 +55,19 @@ def test_bench_salient_points(otb_root: Path) -> None:
         "harris",
     )
     assert "9 objects, 1 warps each" in out and "| gftt |" in out and "| harris |" in out
+
+
+def test_bench_robustness(otb_root: Path) -> None:
+    out = _run(
+        str(SCRIPTS / "bench_robustness.py"),
+        str(otb_root),
+        "--trackers",
+        "tosd:color",
+        "--perturbations",
+        "2",
+        "--sequences",
+        "Crossing",
+        "--workers",
+        "1",
+    )
+    assert "1 sequences; OPE and 2 perturbed starts (SRE)" in out and "| tosd:color |" in out

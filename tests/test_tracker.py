@@ -122,6 +122,19 @@ def test_configs() -> None:
         load_config("nope")
     with pytest.raises(ConfigError, match="w_motion must be >= 0"):
         TrackerConfig(w_motion=-1)
+    with pytest.raises(
+        ConfigError, match="template_features must be 'grey' or 'gradient', got 'hog'"
+    ):
+        TrackerConfig(template_features="hog")
+
+
+def test_grey_template_features_still_track() -> None:
+    frames, gt = _scene()
+    t = Tracker(TrackerConfig(template_features="grey"))
+    t.init(frames[0], tuple(gt[0]))
+    res = [t.update(f) for f in frames[1:]]
+    centres = np.array([[r.box[0] + r.box[2] / 2, r.box[1] + r.box[3] / 2] for r in res])
+    assert np.median(np.linalg.norm(centres - (gt[1:, :2] + gt[1:, 2:] / 2), axis=1)) < 4
 
 
 def test_unknown_config_keys_rejected(tmp_path: Path) -> None:

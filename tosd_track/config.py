@@ -37,6 +37,7 @@ class TrackerConfig:
     # cues: weights of the dense proposal maps and of the candidate descriptors
     w_color_map: float = 1.0
     w_template_map: float = 1.0
+    template_features: str = "gradient"
     w_motion: float = 0.3
     w_shape: float = 0.4
     w_color: float = 0.6
@@ -129,6 +130,10 @@ class TrackerConfig:
         if self.salient_detector not in DETECTORS:
             raise ConfigError(
                 f"config {self.name!r}: salient_detector must be one of {', '.join(DETECTORS)}, got {self.salient_detector!r}"
+            )
+        if self.template_features not in ("grey", "gradient"):
+            raise ConfigError(
+                f"config {self.name!r}: template_features must be 'grey' or 'gradient', got {self.template_features!r}"
             )
         if self.w_shape + self.w_color <= 0:
             raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")

@@ -26,7 +26,7 @@ from .metrics.raster import raster_overlap
 from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
 from .regions import polygons_to_boxes_area
 
-__all__ = ["SingleTracker", "run_ope", "run_supervised"]
+__all__ = ["SRE_PERTURBATIONS", "SingleTracker", "run_ope", "run_supervised", "sre_init_boxes"]
 
 
 class SingleTracker(Protocol):
@@ -75,21 +75,59 @@ def prefetch_frames(seq: Sequence, depth: int = 4) -> Iterator[NDArray[np.uint8]
 
 
 def run_ope(
-    tracker: SingleTracker, seq: Sequence
+    tracker: SingleTracker,
+    seq: Sequence,
+    init_box: tuple[float, float, float, float] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One-pass run: boxes ``(N, 4)`` and per-frame times ``(N,)`` in seconds."""
-    assert seq.init_box is not None
+    """One-pass run: boxes ``(N, 4)`` and per-frame times ``(N,)`` in seconds.
+
+    ``init_box`` (``x, y, w, h``) replaces the sequence's first box, e.g. a perturbed one
+    (:func:`sre_init_boxes`); frame 0 then reports that box.
+    """
+    box = seq.init_box if init_box is None else init_box
+    assert box is not None
     boxes = np.zeros((len(seq), 4))
     times = np.zeros(len(seq))
     for i, frame in enumerate(prefetch_frames(seq)):
         t0 = time.perf_counter()
         if i == 0:
-            tracker.init(frame, seq.init_box)
-            boxes[0] = seq.init_box
+            tracker.init(frame, box)
+            boxes[0] = box
         else:
             boxes[i] = tracker.update(frame).box
         times[i] = time.perf_counter() - t0
     return boxes, times
+
+
+#: OTB's spatial robustness evaluation (Wu et al., CVPR 2013): 8 shifts of the first box by 10% of
+#: its size (centre, left, right, up, down and the diagonals), then 4 scalings about its centre.
+SRE_PERTURBATIONS: tuple[tuple[str, float, float, float], ...] = (
+    ("shift left", -0.1, 0.0, 1.0),
+    ("shift right", 0.1, 0.0, 1.0),
+    ("shift up", 0.0, -0.1, 1.0),
+    ("shift down", 0.0, 0.1, 1.0),
+    ("shift up-left", -0.1, -0.1, 1.0),
+    ("shift up-right", 0.1, -0.1, 1.0),
+    ("shift down-left", -0.1, 0.1, 1.0),
+    ("shift down-right", 0.1, 0.1, 1.0),
+    ("scale 0.8", 0.0, 0.0, 0.8),
+    ("scale 0.9", 0.0, 0.0, 0.9),
+    ("scale 1.1", 0.0, 0.0, 1.1),
+    ("scale 1.2", 0.0, 0.0, 1.2),
+)
+
+
+def sre_init_boxes(
+    box: tuple[float, float, float, float] | NDArray[np.float64],
+) -> list[tuple[float, float, float, float]]:
+    """The 12 perturbed first boxes of :data:`SRE_PERTURBATIONS` for ``x, y, w, h``."""
+    x, y, w, h = (float(v) for v in box)
+    cx, cy = x + w / 2, y + h / 2
+    out = []
+    for _, dx, dy, s in SRE_PERTURBATIONS:
+        nw, nh = w * s, h * s
+        out.append((cx + dx * w - nw / 2, cy + dy * h - nh / 2, nw, nh))
+    return out
 
 
 def _init_box(seq: Sequence, i: int) -> tuple[float, float, float, float] | None:

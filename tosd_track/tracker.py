@@ -162,7 +162,7 @@ class Tracker:
         self._bg /= max(self._bg.sum(), 1)
         grey = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
         x0, y0 = int(round(win[0])), int(round(win[1]))
-        self._tmpl0 = grey[y0 : y0 + self._th, x0 : x0 + self._tw].astype(np.float32)
+        self._tmpl0 = self._features(grey)[y0 : y0 + self._th, x0 : x0 + self._tw].copy()
         self._tmpl = self._tmpl0.copy()
         like = self._likelihood(idx)
         labels = self.segmenter.segment(crop)
@@ -191,7 +191,8 @@ class Tracker:
         grey = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
         idx = hsv_bin_index(crop, cfg.color_bins, self._grey)
         like = self._likelihood(idx)
-        dense = self._dense_score(grey, like)
+        feats = self._features(grey)
+        dense = self._dense_score(feats, like)
         hc, wc = crop.shape[:2]
         ys, xs = np.mgrid[0:hc, 0:wc]
         sigma = (0.6 * math.sqrt(self._tw * self._th) + self._motion.position_std * fe) * (
@@ -211,7 +212,9 @@ class Tracker:
         best = int(np.argmax(score))
         conf = float(np.clip(score[best], 0, 1))
         bx, by = peaks[best]
-        if conf < cfg.lost_threshold:
+        # hysteresis: once lost, the gate is wide and false matches abound, so the target is taken
+        # back only by a match good enough to learn from, not by one merely good enough to keep
+        if conf < (cfg.lost_threshold if self._n_lost == 0 else cfg.update_threshold):
             self._n_lost += 1
             return TrackResult(predicted, conf, True, predicted)
         self._n_lost = 0
@@ -222,7 +225,7 @@ class Tracker:
         w, h = self._size0[0] * self._scale, self._size0[1] * self._scale
         box = (cx - w / 2, cy - h / 2, w, h)
         if conf >= cfg.update_threshold:
-            self._update_models(grey, idx, wins, best, desc[best], score)
+            self._update_models(feats, idx, wins, best, desc[best], score)
         # the chosen candidate's mask, resampled from working pixels onto the frame's box
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
         sub = masks[best, max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
@@ -260,8 +263,39 @@ class Tracker:
         lut = (self._fg + 1e-4) / (self._fg + self._bg + 2e-4)
         return lut[idx].astype(np.float32)
 
+    def _features(self, grey: NDArray[np.uint8]) -> NDArray[np.float32]:
+        """Template-matching channels ``(H, W, C)`` of a grey crop: the grey levels, plus (with
+        ``template_features = "gradient"``) gradient magnitude in 4 unsigned orientation bins,
+        which a flat region (road, sky, wall) cannot imitate the way it can mimic grey levels."""
+        g = grey.astype(np.float32)
+        if self.config.template_features == "grey":
+            return g[..., None]
+        gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)
+        gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
+        mag, ang = cv2.cartToPolar(gx, gy)
+        pos = (ang % np.pi) / np.pi * 4  # unsigned orientation in bins 0..4
+        lo = np.floor(pos).astype(np.int32) % 4
+        frac = pos - np.floor(pos)
+        chans = [g]
+        for b in range(4):  # soft binning between the two nearest orientations
+            w = np.where(lo == b, 1 - frac, 0) + np.where((lo + 1) % 4 == b, frac, 0)
+            chans.append(cv2.boxFilter(mag * w.astype(np.float32), -1, (3, 3)))
+        return np.stack(chans, axis=-1)
+
+    def _match(self, feats: NDArray[np.float32], tmpl: NDArray[np.float32]) -> NDArray[np.float32]:
+        """Mean over channels of the normalized cross-correlation of ``tmpl`` over ``feats``."""
+        r = sum(
+            cv2.matchTemplate(
+                np.ascontiguousarray(feats[..., c]),
+                np.ascontiguousarray(tmpl[..., c]),
+                cv2.TM_CCOEFF_NORMED,
+            )
+            for c in range(feats.shape[-1])
+        )
+        return np.nan_to_num(r / feats.shape[-1], nan=0.0, posinf=0.0, neginf=0.0)
+
     def _dense_score(
-        self, grey: NDArray[np.uint8], like: NDArray[np.float32]
+        self, feats: NDArray[np.float32], like: NDArray[np.float32]
     ) -> NDArray[np.float32]:
         """Proposal map over window centres: colour objectness and template correlation."""
         cfg = self.config
@@ -272,14 +306,9 @@ class Tracker:
         color = np.clip(inner - 0.5 * ring, 0, 1)
         total = cfg.w_color_map * color
         if cfg.w_template_map > 0:
-            g = grey.astype(np.float32)
             ncc = np.zeros_like(like)
-            if g.shape[0] >= th and g.shape[1] >= tw:
-                r = 0.5 * (
-                    cv2.matchTemplate(g, self._tmpl0, cv2.TM_CCOEFF_NORMED)
-                    + cv2.matchTemplate(g, self._tmpl, cv2.TM_CCOEFF_NORMED)
-                )
-                r = np.nan_to_num(r, nan=0.0, posinf=0.0, neginf=0.0)
+            if feats.shape[0] >= th and feats.shape[1] >= tw:
+                r = 0.5 * (self._match(feats, self._tmpl0) + self._match(feats, self._tmpl))
                 ncc[th // 2 : th // 2 + r.shape[0], tw // 2 : tw // 2 + r.shape[1]] = np.clip(
                     r, 0, 1
                 )
@@ -326,9 +355,10 @@ class Tracker:
         for s in (1 / cfg.scale_step, 1.0, cfg.scale_step):
             # the box and its surroundings (twice its size) at this scale
             ctx = _crop(img, cx, cy, self._f / (self._scale * s), (2 * tw, 2 * th))
-            patch = ctx[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
-            g = cv2.cvtColor(patch, cv2.COLOR_BGR2GRAY).astype(np.float32)
-            v = float(np.nan_to_num(cv2.matchTemplate(g, self._tmpl, cv2.TM_CCOEFF_NORMED)[0, 0]))
+            f = self._features(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY))
+            v = float(
+                self._match(f[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw], self._tmpl)[0, 0]
+            )
             like = self._likelihood(hsv_bin_index(ctx, cfg.color_bins, self._grey))
             inner = like[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
             ring = (float(like.sum()) - float(inner.sum())) / max(like.size - inner.size, 1)
@@ -346,7 +376,7 @@ class Tracker:
 
     def _update_models(
         self,
-        grey: NDArray[np.uint8],
+        feats: NDArray[np.float32],
         idx: NDArray[np.intp],
         wins: NDArray[np.float64],
         best: int,
@@ -355,7 +385,7 @@ class Tracker:
     ) -> None:
         """Learn from a confident frame: colour histograms, running template and descriptor."""
         cfg = self.config
-        inside = self._window_mask(grey.shape, wins[best])
+        inside = self._window_mask(feats.shape, wins[best])
         fg = np.bincount(idx[inside], minlength=self._n_bins).astype(np.float64)
         bg = np.bincount(idx[~inside], minlength=self._n_bins).astype(np.float64)
         if cfg.use_topology:
@@ -363,15 +393,13 @@ class Tracker:
             # counted once more as background, so the likelihood learns to tell them apart
             for k in range(len(wins)):
                 if k != best and score[k] > score[best] - cfg.distractor_margin:
-                    d = self._window_mask(grey.shape, wins[k]) & ~inside
+                    d = self._window_mask(feats.shape, wins[k]) & ~inside
                     bg += np.bincount(idx[d], minlength=self._n_bins)
         self._fg = (1 - cfg.color_lr) * self._fg + cfg.color_lr * fg / max(fg.sum(), 1)
         self._bg = (1 - cfg.color_lr) * self._bg + cfg.color_lr * bg / max(bg.sum(), 1)
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
-        patch = grey[y0 : y0 + self._th, x0 : x0 + self._tw]
+        patch = feats[y0 : y0 + self._th, x0 : x0 + self._tw]
         if x0 >= 0 and y0 >= 0 and patch.shape == self._tmpl.shape:
-            self._tmpl = (1 - cfg.template_lr) * self._tmpl + cfg.template_lr * patch.astype(
-                np.float32
-            )
+            self._tmpl = (1 - cfg.template_lr) * self._tmpl + cfg.template_lr * patch
         self._desc = (1 - cfg.template_lr) * self._desc + cfg.template_lr * desc
         self._desc /= max(float(np.linalg.norm(self._desc)), 1e-12)
