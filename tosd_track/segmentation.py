@@ -67,15 +67,12 @@ def candidate_masks(
     mean_like = np.bincount(flat, weights=likelihood.ravel(), minlength=n_lab) / np.maximum(
         count, 1
     )
-    ys, xs = np.mgrid[0:h, 0:w]
     k = len(windows)
-    x0, y0 = windows[:, 0, None, None], windows[:, 1, None, None]
-    inside = (
-        (xs[None] >= x0)
-        & (xs[None] < x0 + windows[:, 2, None, None])
-        & (ys[None] >= y0)
-        & (ys[None] < y0 + windows[:, 3, None, None])
-    )
+    xs, ys = np.arange(w)[None], np.arange(h)[None]
+    x0, y0 = windows[:, 0, None], windows[:, 1, None]
+    in_x = (xs >= x0) & (xs < x0 + windows[:, 2, None])  # (K, W)
+    in_y = (ys >= y0) & (ys < y0 + windows[:, 3, None])  # (K, H)
+    inside = in_y[:, :, None] & in_x[:, None, :]
     # fraction of each superpixel inside each window: (K, n_lab)
     ids = (np.arange(k)[:, None] * n_lab + flat[None, :])[inside.reshape(k, -1)]
     frac = np.bincount(ids, minlength=k * n_lab).reshape(k, n_lab) / np.maximum(count, 1)

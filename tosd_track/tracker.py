@@ -274,12 +274,20 @@ class Tracker:
         gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
         mag, ang = cv2.cartToPolar(gx, gy)
         pos = (ang % np.pi) / np.pi * 4  # unsigned orientation in bins 0..4
-        lo = np.floor(pos).astype(np.int32) % 4
-        frac = pos - np.floor(pos)
-        chans = [g]
-        for b in range(4):  # soft binning between the two nearest orientations
-            w = np.where(lo == b, 1 - frac, 0) + np.where((lo + 1) % 4 == b, frac, 0)
-            chans.append(cv2.boxFilter(mag * w.astype(np.float32), -1, (3, 3)))
+        fl = np.floor(pos)
+        lo = fl.astype(np.intp) % 4
+        frac = (pos - fl).ravel()
+        n = g.size
+        pix = np.arange(n)
+        # soft binning between the two nearest orientations, all bins in two scatters
+        bins = np.bincount(lo.ravel() * n + pix, weights=mag.ravel() * (1 - frac), minlength=4 * n)
+        bins += np.bincount(
+            ((lo.ravel() + 1) % 4) * n + pix, weights=mag.ravel() * frac, minlength=4 * n
+        )
+        chans = [g] + [
+            cv2.boxFilter(b.reshape(g.shape).astype(np.float32), -1, (3, 3))
+            for b in bins.reshape(4, n)
+        ]
         return np.stack(chans, axis=-1)
 
     def _match(self, feats: NDArray[np.float32], tmpl: NDArray[np.float32]) -> NDArray[np.float32]:

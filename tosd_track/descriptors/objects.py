@@ -33,16 +33,12 @@ def window_attention(shape: tuple[int, int], windows: NDArray[np.float64]) -> ND
     """Per-object pixel attention ``(K, H, W)``: a Gaussian centred on each box ``x, y, w, h``
     with half its size as standard deviation (an object's outskirts are often background)."""
     h, w = shape
-    ys, xs = np.mgrid[0:h, 0:w]
-    cx = windows[:, 0, None, None] + windows[:, 2, None, None] / 2
-    cy = windows[:, 1, None, None] + windows[:, 3, None, None] / 2
-    return np.exp(
-        -0.5
-        * (
-            ((xs[None] - cx) / (0.5 * windows[:, 2, None, None])) ** 2
-            + ((ys[None] - cy) / (0.5 * windows[:, 3, None, None])) ** 2
-        )
-    )
+    cx = windows[:, 0] + windows[:, 2] / 2
+    cy = windows[:, 1] + windows[:, 3] / 2
+    # separable: the 2-D Gaussian is the outer product of one along x and one along y
+    gx = np.exp(-0.5 * ((np.arange(w)[None] - cx[:, None]) / (0.5 * windows[:, 2, None])) ** 2)
+    gy = np.exp(-0.5 * ((np.arange(h)[None] - cy[:, None]) / (0.5 * windows[:, 3, None])) ** 2)
+    return gy[:, :, None] * gx[:, None, :]
 
 
 def describe_masks(
