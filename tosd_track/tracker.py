@@ -162,7 +162,7 @@ class Tracker:
         self._bg /= max(self._bg.sum(), 1)
         grey = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
         x0, y0 = int(round(win[0])), int(round(win[1]))
-        self._tmpl0 = self._features(grey)[y0 : y0 + self._th, x0 : x0 + self._tw].copy()
+        self._tmpl0 = self._features(grey)[:, y0 : y0 + self._th, x0 : x0 + self._tw].copy()
         self._tmpl = self._tmpl0.copy()
         like = self._likelihood(idx)
         labels = self.segmenter.segment(crop)
@@ -264,12 +264,13 @@ class Tracker:
         return lut[idx].astype(np.float32)
 
     def _features(self, grey: NDArray[np.uint8]) -> NDArray[np.float32]:
-        """Template-matching channels ``(H, W, C)`` of a grey crop: the grey levels, plus (with
+        """Template-matching channels ``(C, H, W)`` (channels first, so each is contiguous for
+        ``matchTemplate``) of a grey crop: the grey levels, plus (with
         ``template_features = "gradient"``) gradient magnitude in 4 unsigned orientation bins,
         which a flat region (road, sky, wall) cannot imitate the way it can mimic grey levels."""
         g = grey.astype(np.float32)
         if self.config.template_features == "grey":
-            return g[..., None]
+            return g[None]
         gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)
         gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)
         mag, ang = cv2.cartToPolar(gx, gy)
@@ -288,19 +289,14 @@ class Tracker:
             cv2.boxFilter(b.reshape(g.shape).astype(np.float32), -1, (3, 3))
             for b in bins.reshape(4, n)
         ]
-        return np.stack(chans, axis=-1)
+        return np.stack(chans)
 
     def _match(self, feats: NDArray[np.float32], tmpl: NDArray[np.float32]) -> NDArray[np.float32]:
         """Mean over channels of the normalized cross-correlation of ``tmpl`` over ``feats``."""
         r = sum(
-            cv2.matchTemplate(
-                np.ascontiguousarray(feats[..., c]),
-                np.ascontiguousarray(tmpl[..., c]),
-                cv2.TM_CCOEFF_NORMED,
-            )
-            for c in range(feats.shape[-1])
+            cv2.matchTemplate(f, t, cv2.TM_CCOEFF_NORMED) for f, t in zip(feats, tmpl, strict=True)
         )
-        return np.nan_to_num(r / feats.shape[-1], nan=0.0, posinf=0.0, neginf=0.0)
+        return np.nan_to_num(r / len(feats), nan=0.0, posinf=0.0, neginf=0.0)
 
     def _dense_score(
         self, feats: NDArray[np.float32], like: NDArray[np.float32]
@@ -315,7 +311,7 @@ class Tracker:
         total = cfg.w_color_map * color
         if cfg.w_template_map > 0:
             ncc = np.zeros_like(like)
-            if feats.shape[0] >= th and feats.shape[1] >= tw:
+            if feats.shape[1] >= th and feats.shape[2] >= tw:
                 r = 0.5 * (self._match(feats, self._tmpl0) + self._match(feats, self._tmpl))
                 ncc[th // 2 : th // 2 + r.shape[0], tw // 2 : tw // 2 + r.shape[1]] = np.clip(
                     r, 0, 1
@@ -365,7 +361,7 @@ class Tracker:
             ctx = _crop(img, cx, cy, self._f / (self._scale * s), (2 * tw, 2 * th))
             f = self._features(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY))
             v = float(
-                self._match(f[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw], self._tmpl)[0, 0]
+                self._match(f[:, th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw], self._tmpl)[0, 0]
             )
             like = self._likelihood(hsv_bin_index(ctx, cfg.color_bins, self._grey))
             inner = like[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
@@ -393,7 +389,7 @@ class Tracker:
     ) -> None:
         """Learn from a confident frame: colour histograms, running template and descriptor."""
         cfg = self.config
-        inside = self._window_mask(feats.shape, wins[best])
+        inside = self._window_mask(idx.shape, wins[best])
         fg = np.bincount(idx[inside], minlength=self._n_bins).astype(np.float64)
         bg = np.bincount(idx[~inside], minlength=self._n_bins).astype(np.float64)
         if cfg.use_topology:
@@ -401,12 +397,12 @@ class Tracker:
             # counted once more as background, so the likelihood learns to tell them apart
             for k in range(len(wins)):
                 if k != best and score[k] > score[best] - cfg.distractor_margin:
-                    d = self._window_mask(feats.shape, wins[k]) & ~inside
+                    d = self._window_mask(idx.shape, wins[k]) & ~inside
                     bg += np.bincount(idx[d], minlength=self._n_bins)
         self._fg = (1 - cfg.color_lr) * self._fg + cfg.color_lr * fg / max(fg.sum(), 1)
         self._bg = (1 - cfg.color_lr) * self._bg + cfg.color_lr * bg / max(bg.sum(), 1)
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
-        patch = feats[y0 : y0 + self._th, x0 : x0 + self._tw]
+        patch = feats[:, y0 : y0 + self._th, x0 : x0 + self._tw]
         if x0 >= 0 and y0 >= 0 and patch.shape == self._tmpl.shape:
             self._tmpl = (1 - cfg.template_lr) * self._tmpl + cfg.template_lr * patch
         self._desc = (1 - cfg.template_lr) * self._desc + cfg.template_lr * desc
