@@ -1,12 +1,20 @@
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tosd_track.datasets import Sequence, load_otb
 from tosd_track.metrics.vot import FAILURE, INIT, REGION, UNKNOWN
-from tosd_track.runner import SRE_PERTURBATIONS, run_ope, run_supervised, sre_init_boxes
+from tosd_track.runner import (
+    SRE_PERTURBATIONS,
+    prefetch_frames,
+    run_ope,
+    run_supervised,
+    sre_init_boxes,
+)
 from tosd_track.tracker import Tracker, TrackResult
 
 from .conftest import write_images
@@ -70,3 +78,26 @@ def test_ope_from_a_given_first_box(tmp_path: Path) -> None:
     gt[0] = start
     boxes, _ = run_ope(_Scripted(gt, set()), seq, start)
     assert tuple(boxes[0]) == start and (boxes[1:] == seq.boxes[1:]).all()
+
+
+def test_prefetch_stops_its_thread_when_closed_early(tmp_path: Path) -> None:
+    # a decode thread left inside OpenCV at interpreter exit aborts the process (Ctrl-C, SIGABRT)
+    seq = _seq(tmp_path, 40)
+    before = set(threading.enumerate())
+    frames = prefetch_frames(seq, depth=2)
+    first = next(frames)
+    assert first.shape[:2] == (24, 32)
+    assert len(set(threading.enumerate()) - before) == 1
+    frames.close()
+    assert set(threading.enumerate()) - before == set()
+
+
+def test_prefetch_reraises_a_decoding_error_at_its_frame(tmp_path: Path) -> None:
+    seq = _seq(tmp_path, 6)
+    seq.frames[3].write_bytes(b"not an image")
+    got = []
+    with pytest.raises(ValueError, match=seq.frames[3].name):
+        for f in prefetch_frames(seq, depth=1):
+            got.append(f)
+    assert len(got) == 3
+    assert [t for t in threading.enumerate() if t.name.startswith("decode")] == []

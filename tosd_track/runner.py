@@ -15,7 +15,8 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Generator
+from contextlib import closing
 from typing import Any, Protocol
 
 import numpy as np
@@ -35,32 +36,40 @@ class SingleTracker(Protocol):
     def update(self, frame: NDArray[np.uint8]) -> Any: ...
 
 
-def prefetch_frames(seq: Sequence, depth: int = 4) -> Iterator[NDArray[np.uint8]]:
+def prefetch_frames(seq: Sequence, depth: int = 4) -> Generator[NDArray[np.uint8], None, None]:
     """The sequence's frames, decoded ``depth`` ahead on a thread.
 
     OpenCV releases the GIL while it decodes, so decoding overlaps the tracker's work instead of
     adding to it; at most ``depth`` decoded frames wait in memory. A decoding error is re-raised
-    here, at the frame it belongs to.
+    here, at the frame it belongs to. Closing the iterator early (``contextlib.closing``; a
+    break, an error, Ctrl-C) stops the thread and waits for it: a daemon thread still inside
+    OpenCV when the interpreter exits is unwound through C++ frames, and the process aborts
+    (SIGABRT) instead of exiting cleanly.
     """
     q: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=depth)
     stop = threading.Event()
 
+    def put(kind: str, item: Any) -> bool:
+        # the main thread stops before the interpreter joins us: an exception that kept this
+        # generator alive (unclosed) in a traceback must not leave us waiting on a full queue
+        while not stop.is_set() and threading.main_thread().is_alive():
+            try:
+                q.put((kind, item), timeout=0.05)
+                return True
+            except queue.Full:
+                continue
+        return False
+
     def work() -> None:
         try:
             for frame in seq.iter_frames():
-                while not stop.is_set():
-                    try:
-                        q.put(("frame", frame), timeout=0.1)
-                        break
-                    except queue.Full:
-                        continue
-                if stop.is_set():
+                if not put("frame", frame):
                     return
-            q.put(("end", None))
+            put("end", None)
         except BaseException as exc:  # handed to the consumer
-            q.put(("error", exc))
+            put("error", exc)
 
-    thread = threading.Thread(target=work, daemon=True)
+    thread = threading.Thread(target=work, name=f"decode {seq.name}")
     thread.start()
     try:
         while True:
@@ -72,6 +81,7 @@ def prefetch_frames(seq: Sequence, depth: int = 4) -> Iterator[NDArray[np.uint8]
             yield item
     finally:
         stop.set()
+        thread.join()
 
 
 def run_ope(
@@ -88,14 +98,15 @@ def run_ope(
     assert box is not None
     boxes = np.zeros((len(seq), 4))
     times = np.zeros(len(seq))
-    for i, frame in enumerate(prefetch_frames(seq)):
-        t0 = time.perf_counter()
-        if i == 0:
-            tracker.init(frame, box)
-            boxes[0] = box
-        else:
-            boxes[i] = tracker.update(frame).box
-        times[i] = time.perf_counter() - t0
+    with closing(prefetch_frames(seq)) as frames:
+        for i, frame in enumerate(frames):
+            t0 = time.perf_counter()
+            if i == 0:
+                tracker.init(frame, box)
+                boxes[0] = box
+            else:
+                boxes[i] = tracker.update(frame).box
+            times[i] = time.perf_counter() - t0
     return boxes, times
 
 
@@ -151,24 +162,25 @@ def run_supervised(
     gt = seq.regions
     next_init = 0
     tracking = False
-    for i, frame in enumerate(prefetch_frames(seq)):
-        t0 = time.perf_counter()
-        if not tracking and i >= next_init:
-            box = _init_box(seq, i)
-            if box is not None:  # an unknown ground-truth frame cannot initialise: try the next
-                tracker.init(frame, box)
-                codes[i] = INIT
-                tracking = True
-        elif tracking:
-            box = tracker.update(frame).box
-            # the VOT toolkit's own (pixel) overlap decides; NaN (unknown truth) is no failure
-            ov = raster_overlap(np.array([box]), gt[i : i + 1], seq.size, "vot")[0]
-            if ov == 0:
-                codes[i] = FAILURE
-                tracking = False
-                next_init = i + skip
-            else:
-                codes[i] = REGION
-                regions[i] = box
-        times[i] = time.perf_counter() - t0
+    with closing(prefetch_frames(seq)) as frames:
+        for i, frame in enumerate(frames):
+            t0 = time.perf_counter()
+            if not tracking and i >= next_init:
+                box = _init_box(seq, i)
+                if box is not None:  # an unknown ground-truth frame cannot initialise: try the next
+                    tracker.init(frame, box)
+                    codes[i] = INIT
+                    tracking = True
+            elif tracking:
+                box = tracker.update(frame).box
+                # the VOT toolkit's own (pixel) overlap decides; NaN (unknown truth) is no failure
+                ov = raster_overlap(np.array([box]), gt[i : i + 1], seq.size, "vot")[0]
+                if ov == 0:
+                    codes[i] = FAILURE
+                    tracking = False
+                    next_init = i + skip
+                else:
+                    codes[i] = REGION
+                    regions[i] = box
+            times[i] = time.perf_counter() - t0
     return Trajectory(codes, regions), times
