@@ -227,3 +227,21 @@ def test_fusion_is_weighted_cosine() -> None:
     c /= np.linalg.norm(c, axis=1, keepdims=True)
     f = fuse(s, c, 0.4, 0.6)
     np.testing.assert_allclose(f[0] @ f[1], 0.4 * (s[0] @ s[1]) + 0.6 * (c[0] @ c[1]))
+
+
+def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
+    frames, gt = _scene(3)
+    t = Tracker(TrackerConfig(w_shape=0.4, w_color=0.6, cue_reliability=0.02))
+    t.init(frames[0], tuple(gt[0]))
+    wins = np.array([[10, 10, 20, 20], [60, 10, 20, 20], [12, 10, 20, 20]], float)
+    # rows: shape, colour; columns: the target, a distractor far away, a near duplicate
+    sims = np.array([[0.6, 0.9, 0.95], [0.9, 0.5, 0.2]])
+    neutral = t._fused_similarity(None, sims)  # type: ignore[arg-type]
+    assert np.allclose(neutral, (0.4 * sims[0] + 0.6 * sims[1]) / 1.0)
+    for _ in range(5):
+        t._update_reliability(wins, 0, sims)
+    # the near duplicate (IoU >= 0.3 with the target) is not a distractor: margins 0.9-0.6, 0.9-0.5
+    assert t._reliability[0] < 0 < t._reliability[1]
+    trusted = t._fused_similarity(None, sims)  # type: ignore[arg-type]
+    assert trusted[0] - trusted[1] > neutral[0] - neutral[1] + 0.1
+    assert np.isclose(trusted[0], 0.9, atol=0.01)  # colour alone decides

@@ -39,10 +39,12 @@ class TrackerConfig:
     w_template_map: float = 1.0
     template_features: str = "gradient"
     w_motion: float = 0.3
-    w_shape: float = 0.4
-    w_color: float = 0.6
+    w_shape: float = 0.2
+    w_color: float = 0.8
     w_descriptor: float = 0.3
     use_topology: bool = True
+    cue_reliability: float = 0.02
+    reliability_lr: float = 0.1
     descriptor: str = "handcrafted"
     distractor_margin: float = 0.05
     # candidates and segmentation
@@ -100,6 +102,7 @@ class TrackerConfig:
             "lost_threshold",
             "shape_prune",
             "scale_penalty",
+            "reliability_lr",
         ]
         for k in unit:
             v = getattr(self, k)
@@ -117,6 +120,7 @@ class TrackerConfig:
             "scale_noise",
             "lost_growth",
             "distractor_margin",
+            "cue_reliability",
         ]:
             v = getattr(self, k)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):

@@ -24,8 +24,9 @@ from numpy.typing import NDArray
 from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
 from .descriptors.fusion import similarity
-from .descriptors.objects import describe_masks
+from .descriptors.objects import ObjectDescriptors, describe_masks
 from .errors import BoxError, FrameError, TrackerStateError
+from .metrics.overlap import box_iou
 from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter, candidate_masks
 
@@ -167,8 +168,12 @@ class Tracker:
         like = self._likelihood(idx)
         labels = self.segmenter.segment(crop)
         desc, _ = self._describe(crop, grey, idx, like, labels, np.array([win]))
-        self._desc0 = desc[0]
-        self._desc = desc[0].copy()
+        # first and running templates of each descriptor: (shape, color, fused)
+        self._desc0 = tuple(d[0] for d in desc)
+        self._desc = tuple(d[0].copy() for d in desc)
+        # each cue's reliability: running mean of its margin between target and distractors
+        self._reliability = np.zeros(2)
+        self._n_reliability = 0
         self._ready = True
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
@@ -206,7 +211,8 @@ class Tracker:
         )
         labels = self.segmenter.segment(crop)
         desc, masks = self._describe(crop, grey, idx, like, labels, wins)
-        sim = 0.5 * similarity(desc, self._desc0) + 0.5 * similarity(desc, self._desc)
+        cue_sims = np.stack([self._cue_similarity(desc, c) for c in range(2)])
+        sim = self._fused_similarity(desc, cue_sims)
         dense_at = np.array([total[int(py), int(px)] for px, py in peaks])
         score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
         best = int(np.argmax(score))
@@ -225,7 +231,8 @@ class Tracker:
         w, h = self._size0[0] * self._scale, self._size0[1] * self._scale
         box = (cx - w / 2, cy - h / 2, w, h)
         if conf >= cfg.update_threshold:
-            self._update_models(feats, idx, wins, best, desc[best], score)
+            self._update_models(feats, idx, wins, best, desc, score)
+            self._update_reliability(wins, best, cue_sims)
         # the chosen candidate's mask, resampled from working pixels onto the frame's box
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
         sub = masks[best, max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
@@ -240,6 +247,49 @@ class Tracker:
         )
 
     # -- internals ------------------------------------------------------------------------
+    def _cue_similarity(self, desc: ObjectDescriptors, cue: int) -> NDArray[np.float64]:
+        """Similarity ``(K,)`` of the candidates' descriptor ``cue`` (0 shape, 1 colour, 2 fused)
+        with the target: the mean of its first-frame and running templates."""
+        return 0.5 * similarity(desc[cue], self._desc0[cue]) + 0.5 * similarity(
+            desc[cue], self._desc[cue]
+        )
+
+    def _fused_similarity(
+        self, desc: ObjectDescriptors, cue_sims: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The candidates' descriptor match ``(K,)`` in [0, 1].
+
+        With ``cue_reliability > 0`` (hand-crafted descriptors), shape and colour similarities
+        are averaged with their configured weights scaled by ``1 + tanh(r / cue_reliability)``,
+        ``r`` the cue's reliability: a cue that has told the target from its distractors counts
+        up to twice, one that has preferred distractors fades out. Otherwise the fused
+        descriptor's cosine (the configured weights, or the learned fusion) decides.
+        """
+        cfg = self.config
+        if cfg.cue_reliability <= 0 or cfg.descriptor != "handcrafted":
+            return self._cue_similarity(desc, 2)
+        # bias-corrected running mean (as Adam's): the first margins count in full, not shrunk
+        # toward the neutral start
+        r = self._reliability / max(1 - (1 - cfg.reliability_lr) ** self._n_reliability, 1e-12)
+        w = np.array([cfg.w_shape, cfg.w_color]) * (1 + np.tanh(r / cfg.cue_reliability))
+        if w.sum() <= 1e-12:
+            return self._cue_similarity(desc, 2)
+        return np.asarray((w @ cue_sims) / w.sum())
+
+    def _update_reliability(
+        self, wins: NDArray[np.float64], best: int, cue_sims: NDArray[np.float64]
+    ) -> None:
+        """Learn from a confident frame how far each cue prefers the target to the candidates
+        elsewhere (windows overlapping the target's by less than 0.3 IoU)."""
+        ious = box_iou(wins, np.broadcast_to(wins[best], wins.shape))
+        others = np.flatnonzero(ious < 0.3)
+        if len(others) == 0:
+            return
+        margin = cue_sims[:, best] - cue_sims[:, others].max(axis=1)
+        lr = self.config.reliability_lr
+        self._reliability = (1 - lr) * self._reliability + lr * margin
+        self._n_reliability += 1
+
     def _search_crop(
         self, img: NDArray[np.uint8], cx: float, cy: float, factor: float
     ) -> tuple[NDArray[np.uint8], NDArray[np.float64]]:
@@ -338,8 +388,8 @@ class Tracker:
         like: NDArray[np.float32],
         labels: NDArray[np.int32],
         wins: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-        """Fused descriptors ``(K, D)`` and object masks ``(K, H, W)`` of the candidate windows."""
+    ) -> tuple[ObjectDescriptors, NDArray[np.bool_]]:
+        """Descriptors and object masks ``(K, H, W)`` of the candidate windows."""
         masks = candidate_masks(labels, like, wins, self.config.mask_likelihood)
         if self.config.descriptor == "learned":
             import torch
@@ -348,8 +398,9 @@ class Tracker:
 
             with torch.no_grad():
                 out = shipped_model()(*prepare_inputs(crop, masks, wins, self.config, self._grey))
-            return out.fused.numpy().astype(np.float64), masks
-        return describe_masks(grey, idx, masks, wins, self.config, self._grey).fused, masks
+            parts = (out.shape, out.color, out.fused)
+            return ObjectDescriptors(*(t.numpy().astype(np.float64) for t in parts)), masks
+        return describe_masks(grey, idx, masks, wins, self.config, self._grey), masks
 
     def _estimate_scale(self, img: NDArray[np.uint8], cx: float, cy: float) -> None:
         """Compare the template with the patch at three scales around the current one."""
@@ -384,7 +435,7 @@ class Tracker:
         idx: NDArray[np.intp],
         wins: NDArray[np.float64],
         best: int,
-        desc: NDArray[np.float64],
+        desc: ObjectDescriptors,
         score: NDArray[np.float64],
     ) -> None:
         """Learn from a confident frame: colour histograms, running template and descriptor."""
@@ -405,5 +456,8 @@ class Tracker:
         patch = feats[:, y0 : y0 + self._th, x0 : x0 + self._tw]
         if x0 >= 0 and y0 >= 0 and patch.shape == self._tmpl.shape:
             self._tmpl = (1 - cfg.template_lr) * self._tmpl + cfg.template_lr * patch
-        self._desc = (1 - cfg.template_lr) * self._desc + cfg.template_lr * desc
-        self._desc /= max(float(np.linalg.norm(self._desc)), 1e-12)
+        running = []
+        for old, new in zip(self._desc, desc, strict=True):
+            d = (1 - cfg.template_lr) * old + cfg.template_lr * new[best]
+            running.append(d / max(float(np.linalg.norm(d)), 1e-12))
+        self._desc = (running[0], running[1], running[2])

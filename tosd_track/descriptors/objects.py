@@ -6,7 +6,7 @@ matching), also used on its own by ``scripts/bench_descriptors.py``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,9 +20,9 @@ from .shape import shape_descriptors
 __all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]
 
 
-@dataclass(frozen=True, eq=False)
-class ObjectDescriptors:
-    """Unit descriptors of K objects: ``shape`` ``(K, Ds)``, ``color`` ``(K, Dc)``, ``fused``."""
+class ObjectDescriptors(NamedTuple):
+    """Unit descriptors of K objects: ``shape`` ``(K, Ds)``, ``color`` ``(K, Dc)``, ``fused``
+    (a tuple, so that a cue can be picked by index: 0 shape, 1 colour, 2 fused)."""
 
     shape: NDArray[np.float64]
     color: NDArray[np.float64]
