@@ -3,8 +3,9 @@
 Each frame: predict the target with a Kalman filter and gate a search region around the
 prediction; propose candidate windows from dense colour-likelihood and template maps weighted by
 the motion prior; segment the region into class-free superpixel objects and give every candidate
-its object mask; describe each mask by shape and colour, fuse the two, and match every candidate
-against the target template; the best candidate gives the box, its score says how sure we are,
+its object mask; describe each mask by shape and colour, fuse the two (each weighted by its
+reliability: how well it has told the target from candidates elsewhere), and match every
+candidate against the target template; the best candidate gives the box, its score says how sure we are,
 and a poor match marks the target lost (the filter coasts and the gate widens until it is found).
 
 Coordinates: boxes are ``(x, y, w, h)`` float pixels in the frame; internally a search crop is
@@ -410,10 +411,12 @@ class Tracker:
         for s in (1 / cfg.scale_step, 1.0, cfg.scale_step):
             # the box and its surroundings (twice its size) at this scale
             ctx = _crop(img, cx, cy, self._f / (self._scale * s), (2 * tw, 2 * th))
-            f = self._features(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY))
-            v = float(
-                self._match(f[:, th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw], self._tmpl)[0, 0]
-            )
+            # features of the box alone, with the 2-pixel margin their 3x3 filters need (the same
+            # values as over the whole context, at a third of the cost)
+            y0, x0 = th // 2 - 2, tw // 2 - 2
+            grey = cv2.cvtColor(ctx[y0 : y0 + th + 4, x0 : x0 + tw + 4], cv2.COLOR_BGR2GRAY)
+            f = self._features(grey)[:, 2 : 2 + th, 2 : 2 + tw]
+            v = float(self._match(np.ascontiguousarray(f), self._tmpl)[0, 0])
             like = self._likelihood(hsv_bin_index(ctx, cfg.color_bins, self._grey))
             inner = like[th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw]
             ring = (float(like.sum()) - float(inner.sum())) / max(like.size - inner.size, 1)
