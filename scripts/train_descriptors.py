@@ -31,11 +31,11 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.config import load_config
+from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_vot
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, n_parameters, prepare_inputs
 from tosd_track.descriptors.losses import object_level_loss, point_level_loss
-from tosd_track.segmentation import SuperpixelSegmenter, segment_object
+from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
 
 SKIMAGE = (
     "astronaut",
@@ -113,13 +113,16 @@ def random_view(
     img: np.ndarray,
     mask: np.ndarray,
     rng: np.random.Generator,
-    resegment: tuple | None = None,  # type: ignore[type-arg]
+    segmenter: Segmenter | None = None,
+    cfg: TrackerConfig | None = None,
+    grey_image: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A random homography + photometric change of an object: image, mask, box, homography.
 
-    With ``resegment = (segmenter, cfg, grey_image)`` the view's mask is cut out again by the
-    segmenter in the warped image (as the tracker and the descriptor study see it) instead of
-    being the warped mask, so the shape branch learns to live with segmentation noise.
+    With a ``segmenter`` (and the ``cfg`` giving its colour bins and mask threshold), the view's
+    mask is cut out again by the segmenter in the warped image (as the tracker and the
+    descriptor study see it) instead of being the warped mask, so the shape branch learns to
+    live with segmentation noise.
     """
     h, w = img.shape[:2]
     c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
@@ -139,9 +142,9 @@ def random_view(
     ys, xs = np.nonzero(mk) if mk.any() else (np.array([h // 2]), np.array([w // 2]))
     win = np.array([xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1], float)
     view = np.clip(out, 0, 255).astype(np.uint8)
-    if resegment is not None:
-        seg, cfg, grey_image = resegment
-        mk = segment_object(view, win, seg, cfg.color_bins, cfg.mask_likelihood, grey_image)
+    if segmenter is not None:
+        cfg = cfg or TrackerConfig()
+        mk = segment_object(view, win, segmenter, cfg.color_bins, cfg.mask_likelihood, grey_image)
     return view, mk, win, hom
 
 
@@ -161,9 +164,7 @@ def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator, 
     for i in ids:
         crop, mask, win, grey_image = objects[i]
         a = prepare_inputs(crop, mask[None], win[None], cfg, grey_image)
-        img_b, mask_b, win_b, hom = random_view(
-            crop, mask, rng, None if seg is None else (seg, cfg, grey_image)
-        )
+        img_b, mask_b, win_b, hom = random_view(crop, mask, rng, seg, cfg, grey_image)
         b = prepare_inputs(img_b, mask_b[None], win_b[None], cfg, grey_image)
         pa = a[0][0][a[1][0] > 0].numpy()
         mapped = cv2.perspectiveTransform(pa[None].astype(np.float64), hom)[0] if len(pa) else pa
