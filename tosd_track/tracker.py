@@ -5,8 +5,8 @@ prediction; propose candidate windows from dense colour-likelihood and template 
 the motion prior; segment the region into class-free superpixel objects and give every candidate
 its object mask; describe each mask by shape and colour, fuse the two (each weighted by its
 reliability: how well it has told the target from candidates elsewhere), and match every
-candidate against the target template; the best candidate gives the box, its score says how sure we are,
-and a poor match marks the target lost (the filter coasts and the gate widens until it is found).
+candidate against the target template; the best candidate gives the box, its score says how
+sure we are, and a poor match marks the target lost (the filter coasts and the gate widens until it is found).
 
 Coordinates: boxes are ``(x, y, w, h)`` float pixels in the frame; internally a search crop is
 resampled so that the target measures about ``template_px`` pixels across (the working scale).
@@ -233,7 +233,8 @@ class Tracker:
         box = (cx - w / 2, cy - h / 2, w, h)
         if conf >= cfg.update_threshold:
             self._update_models(feats, idx, wins, best, desc, score)
-            self._update_reliability(wins, best, cue_sims)
+            if self._weighs_cues:
+                self._update_reliability(wins, best, cue_sims)
         # the chosen candidate's mask, resampled from working pixels onto the frame's box
         x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
         sub = masks[best, max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
@@ -248,6 +249,11 @@ class Tracker:
         )
 
     # -- internals ------------------------------------------------------------------------
+    @property
+    def _weighs_cues(self) -> bool:
+        """Shape and colour are weighted by their reliability (hand-crafted descriptors only)."""
+        return self.config.cue_reliability > 0 and self.config.descriptor == "handcrafted"
+
     def _cue_similarity(self, desc: ObjectDescriptors, cue: int) -> NDArray[np.float64]:
         """Similarity ``(K,)`` of the candidates' descriptor ``cue`` (0 shape, 1 colour, 2 fused)
         with the target: the mean of its first-frame and running templates."""
@@ -267,7 +273,7 @@ class Tracker:
         descriptor's cosine (the configured weights, or the learned fusion) decides.
         """
         cfg = self.config
-        if cfg.cue_reliability <= 0 or cfg.descriptor != "handcrafted":
+        if not self._weighs_cues:
             return self._cue_similarity(desc, 2)
         # bias-corrected running mean (as Adam's): the first margins count in full, not shrunk
         # toward the neutral start
