@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.config import load_config
-from tosd_track.datasets import load_otb
+from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import describe_masks
@@ -99,6 +99,7 @@ def main() -> None:
     ap.add_argument("--warps", type=int, default=5)
     ap.add_argument("--config", default="fusion")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sequences", nargs="+", help="only these sequences (default: all)")
     ap.add_argument(
         "--learned",
         nargs="?",
@@ -117,7 +118,8 @@ def main() -> None:
     gallery: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in kinds}
     queries: dict[tuple[str, str], list[np.ndarray]] = {k: [] for k in kinds}
     owner, seq_of = [], []
-    for s_id, seq in enumerate(load_otb(args.data)):
+    seqs = select_sequences(load_otb(args.data), args.sequences)
+    for s_id, seq in enumerate(seqs):
         for i in np.linspace(0, len(seq) - 1, args.per_sequence).astype(int):
             frame = seq.frame(int(i))
             grey_image = bool(np.array_equal(frame[..., 0], frame[..., 1]))
@@ -141,7 +143,7 @@ def main() -> None:
 
         torch.set_num_threads(1)
         crop, win = _object_crop(
-            load_otb(args.data)[0].frame(0), load_otb(args.data)[0].boxes[0], cfg.template_px
+            seqs[0].frame(0), seqs[0].boxes[0], cfg.template_px
         )
         masks = np.repeat(np.ones(crop.shape[:2], bool)[None], 5, axis=0)
         inputs = prepare_inputs(crop, masks, np.repeat(win[None], 5, axis=0), cfg)

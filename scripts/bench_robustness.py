@@ -21,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.datasets import load_otb
+from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
 from tosd_track.runner import SRE_PERTURBATIONS, run_ope, sre_init_boxes
@@ -53,7 +53,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--sequences", nargs="*", default=None, help="only these sequences")
     args = ap.parse_args()
-    _SEQS.extend(s for s in load_otb(args.data) if not args.sequences or s.name in args.sequences)
+    _SEQS.extend(select_sequences(load_otb(args.data), args.sequences))
     n = len(_SEQS)
     kinds = [-1, *range(min(args.perturbations, len(SRE_PERTURBATIONS)))]
     gt, names = [s.boxes for s in _SEQS], [s.name for s in _SEQS]

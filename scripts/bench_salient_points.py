@@ -37,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_descriptors import _object_crop, _warp, matching_metrics
 
 from tosd_track.config import load_config
-from tosd_track.datasets import load_otb
+from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import shape_descriptors
 from tosd_track.descriptors.keypoints import DETECTORS, detect_salient_points
 from tosd_track.metrics.ope import evaluate_ope
@@ -67,6 +67,7 @@ def main() -> None:
     ap.add_argument("--per-sequence", type=int, default=8)
     ap.add_argument("--warps", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sequences", nargs="+", help="only these sequences (default: all)")
     ap.add_argument("--track", action="store_true", help="also track OTB with each detector")
     args = ap.parse_args()
     cv2.setNumThreads(1)
@@ -75,7 +76,7 @@ def main() -> None:
     torch.set_num_threads(1)
     base = load_config("fusion")
     seg = SuperpixelSegmenter(base.superpixel_size)
-    seqs = load_otb(args.data)
+    seqs = select_sequences(load_otb(args.data), args.sequences)
     # the objects and their warps, once for every detector
     rng = np.random.default_rng(args.seed)
     objects = []  # (grey, mask, seq id, [(grey, mask, hom)])

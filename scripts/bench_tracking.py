@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.datasets import load_otb
+from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
 from tosd_track.runner import run_ope
@@ -41,7 +41,7 @@ def main() -> None:
         torch.set_num_threads(1)
     except ImportError:
         pass
-    seqs = [s for s in load_otb(args.data) if not args.sequences or s.name in args.sequences]
+    seqs = select_sequences(load_otb(args.data), args.sequences)
     results: dict[str, dict[str, tuple[np.ndarray, float]]] = {}
     for name in args.trackers:
         results[name] = {}

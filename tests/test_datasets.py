@@ -194,7 +194,8 @@ def test_real_otb_sequences(otb_root: Path) -> None:
         "Human3": 199,
         "Jogging1": 307,
     }
-    assert {k: len(v) for k, v in seqs.items()} == expected
+    # facts about named sequences only: the shared set grows, its list is not pinned
+    assert {k: len(seqs[k]) for k in expected if k in seqs} == expected
     assert (
         seqs["David"].frames[0].name == "0300.jpg" and seqs["David"].frames[-1].name == "0770.jpg"
     )
@@ -206,7 +207,8 @@ def test_real_otb_sequences(otb_root: Path) -> None:
 
 def test_real_vot_sequences(vot_root: Path) -> None:
     seqs = {s.name: s for s in load_vot(vot_root)}
-    assert {k: len(v) for k, v in seqs.items()} == {"bag": 196, "ball1": 105, "book": 175}
+    expected = {"bag": 196, "ball1": 105, "book": 175}
+    assert {k: len(seqs[k]) for k in expected if k in seqs} == expected
     assert seqs["book"].frames[0].parent.name == "color"
     assert set(seqs["book"].tags) == {
         "camera_motion",

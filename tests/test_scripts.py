@@ -32,9 +32,13 @@ def test_bench_scoring() -> None:
 
 def test_bench_descriptors(otb_root: Path) -> None:
     out = _run(
-        str(SCRIPTS / "bench_descriptors.py"), str(otb_root), "--per-sequence", "2", "--warps", "1"
+        str(SCRIPTS / "bench_descriptors.py"),
+        str(otb_root),
+        *("--per-sequence", "2", "--warps", "1", "--sequences", "Crossing", "Car4", "David"),
     )
-    assert "18 objects, 18 warped queries" in out and "| fused (hand) |" in out
+    assert "6 objects, 6 warped queries" in out
+    # a figure the script computes (seeded warps): colour separates these three targets
+    assert "| color (hand) | 0.852 ± 0.104 | 0.112 ± 0.096 | 0.740 | 1.000 |" in out
 
 
 def test_bench_published(published: Path) -> None:
@@ -50,11 +54,10 @@ def test_bench_salient_points(otb_root: Path) -> None:
         "1",
         "--warps",
         "1",
-        "--detectors",
-        "gftt",
-        "harris",
+        *("--detectors", "gftt", "harris", "--sequences", "crossing", "car4", "david"),
     )
-    assert "9 objects, 1 warps each" in out and "| gftt |" in out and "| harris |" in out
+    assert "3 objects, 1 warps each" in out
+    assert "| gftt | 0.771 |" in out and "| harris | 0.854 |" in out  # repeatability
 
 
 def test_bench_robustness(otb_root: Path) -> None:

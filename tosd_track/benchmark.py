@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any, Literal, Protocol
 
 from .config import tomllib
-from .datasets import Sequence
+from .datasets import Sequence, select_sequences
 from .errors import ConfigError
 from .evaluate import load_dataset
 from .metrics.vot import Convention
@@ -296,12 +296,7 @@ def run_benchmark(
     """Run the benchmark, write ``<out>/report.json`` (and tables, plots); return the report."""
     say = log or (lambda m: print(m, file=sys.stderr))
     sequences = load_dataset(cfg.kind, cfg.data, cfg.gt)
-    if cfg.sequences:
-        wanted = set(cfg.sequences)
-        unknown = sorted(wanted - {s.name for s in sequences})
-        if unknown:
-            raise ConfigError(f"unknown sequences: {', '.join(unknown)}")
-        sequences = [s for s in sequences if s.name in wanted]
+    sequences = select_sequences(sequences, cfg.sequences)
     reps = cfg.repetitions if cfg.kind == "vot" else 1
     tasks = [
         Task(t, s, cfg.kind, cfg.out, r, cfg.skip)

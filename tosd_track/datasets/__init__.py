@@ -3,7 +3,7 @@
 from .frames import FolderSource, VideoSource, open_frames
 from .otb import OTB_SPANS, FrameSpan, load_otb, load_otb_sequence
 from .pysot_json import load_pysot_json
-from .sequence import Sequence, read_image
+from .sequence import Sequence, read_image, select_sequences
 from .vot import load_vot, load_vot_sequence
 
 __all__ = [
@@ -19,4 +19,5 @@ __all__ = [
     "load_vot_sequence",
     "open_frames",
     "read_image",
+    "select_sequences",
 ]

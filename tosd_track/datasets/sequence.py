@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from ..errors import DatasetError, FrameError
 
-__all__ = ["IMAGE_SUFFIXES", "FrameList", "Sequence", "read_image"]
+__all__ = ["IMAGE_SUFFIXES", "FrameList", "Sequence", "read_image", "select_sequences"]
 
 # image files the readers pick up (lower-case suffixes)
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp")
@@ -111,3 +111,25 @@ class Sequence:
 
     def __repr__(self) -> str:
         return f"Sequence({self.name!r}, {len(self)} frames, size={self.size})"
+
+
+def _name_key(name: str) -> str:
+    return "".join(c for c in name.lower() if c.isalnum())
+
+
+def select_sequences(
+    sequences: SequenceABC[Sequence], names: SequenceABC[str] | None
+) -> list[Sequence]:
+    """The sequences named in ``names`` (all when None or empty), in dataset order.
+
+    Names match case- and separator-insensitively (``crossing``, ``Jogging-1``, ``jogging_1``), as
+    result files do; a name that matches no sequence is a :class:`DatasetError` naming it.
+    """
+    if not names:
+        return list(sequences)
+    keys = {_name_key(n): n for n in names}
+    have = {_name_key(s.name) for s in sequences}
+    unknown = sorted(n for k, n in keys.items() if k not in have)
+    if unknown:
+        raise DatasetError(f"unknown sequences: {', '.join(unknown)}")
+    return [s for s in sequences if _name_key(s.name) in keys]
