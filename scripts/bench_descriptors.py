@@ -142,9 +142,7 @@ def main() -> None:
         import torch
 
         torch.set_num_threads(1)
-        crop, win = _object_crop(
-            seqs[0].frame(0), seqs[0].boxes[0], cfg.template_px
-        )
+        crop, win = _object_crop(seqs[0].frame(0), seqs[0].boxes[0], cfg.template_px)
         masks = np.repeat(np.ones(crop.shape[:2], bool)[None], 5, axis=0)
         inputs = prepare_inputs(crop, masks, np.repeat(win[None], 5, axis=0), cfg)
         with torch.no_grad():
