@@ -76,7 +76,11 @@ def test_bad_input() -> None:
     with pytest.raises(TrackerStateError, match="before init"):
         t.update(frames[0])
     for box, msg in [
-        ((10, 10, 0, 5), "zero or negative size"),
+        ((10, 10, 0, 5), "under one pixel"),
+        ((10, 10, 1e-300, 5), "under one pixel"),
+        ((0, 0, 99999, 99999), "over 4 times the image"),
+        ((1e20, 0, 10, 10), "outside the image"),
+        ((0, 0, 1e308, 10), "over 4 times the image"),
         ((np.nan, 1, 5, 5), "non-finite"),
         ((500, 500, 10, 10), "outside the image"),
     ]:
@@ -245,3 +249,24 @@ def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
     trusted = t._fused_similarity(None, sims)  # type: ignore[arg-type]
     assert trusted[0] - trusted[1] > neutral[0] - neutral[1] + 0.1
     assert np.isclose(trusted[0], 0.9, atol=0.01)  # colour alone decides
+
+
+def test_largest_allowed_box_is_bounded_by_the_frame() -> None:
+    # a box four frames across: every buffer (the mask included) stays frame-sized
+    frames, _ = _scene(3)
+    h, w = frames[0].shape[:2]
+    t = Tracker()
+    t.init(frames[0], (-1.5 * w, -1.5 * h, 4 * w, 4 * h))
+    r = t.update(frames[1])
+    assert np.isfinite(r.box).all()
+    if r.mask is not None:
+        assert r.mask.shape[0] <= h and r.mask.shape[1] <= w
+        assert r.full_mask((h, w)).sum() == r.mask.sum()
+
+
+def test_huge_frame_is_refused() -> None:
+    from tosd_track.errors import FrameError
+
+    big = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), (12000, 12000, 3))
+    with pytest.raises(FrameError, match="megapixel limit"):
+        Tracker().init(big, (0, 0, 10, 10))

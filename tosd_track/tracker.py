@@ -45,8 +45,9 @@ class TrackResult:
         score: match confidence in [0, 1].
         lost: True when no candidate matched well enough (the box is then the prediction).
         predicted_box: the Kalman prediction the search was gated on.
-        mask: the chosen candidate's object mask over ``box`` rounded to whole pixels
-            (``mask_offset`` is its top-left corner in the frame), or None when lost.
+        mask: the chosen candidate's object mask over the part of ``box`` (rounded to whole
+            pixels) inside the frame (``mask_offset`` is its top-left corner in the frame), or
+            None when lost or when the box lies outside the frame.
     """
 
     box: Box
@@ -69,10 +70,20 @@ class TrackResult:
         return out
 
 
+#: the largest frame the tracker takes (8K video is 33 megapixels); past it, a clear error
+MAX_FRAME_PIXELS = 1 << 27
+#: how far a box may exceed the frame: at most this many frame widths (heights) across
+MAX_BOX_FRAMES = 4.0
+
+
 def _as_bgr(frame: NDArray[np.generic]) -> NDArray[np.uint8]:
     arr = np.asarray(frame)
     if arr.dtype != np.uint8:
         raise FrameError(f"frame must be uint8, got {arr.dtype}")
+    if arr.ndim >= 2 and arr.shape[0] * arr.shape[1] > MAX_FRAME_PIXELS:
+        raise FrameError(
+            f"frame {arr.shape[1]}x{arr.shape[0]} is over the {MAX_FRAME_PIXELS >> 20} megapixel limit"
+        )
     if arr.ndim == 2:
         return cv2.cvtColor(arr, cv2.COLOR_GRAY2BGR)
     if arr.ndim == 3 and arr.shape[2] == 3:
@@ -129,10 +140,13 @@ class Tracker:
         b = (x, y, w, h)
         if not all(math.isfinite(v) for v in b):
             raise BoxError(f"box {b} has a non-finite value (image {W}x{H})")
-        if w <= 0 or h <= 0:
-            raise BoxError(f"box {b} has zero or negative size (image {W}x{H})")
+        if w < 1 or h < 1:
+            raise BoxError(f"box {b} is under one pixel wide or high (image {W}x{H})")
         if x >= W or y >= H or x + w <= 0 or y + h <= 0:
             raise BoxError(f"box {b} lies outside the image ({W}x{H})")
+        # every buffer the tracker allocates is sized by the box or the frame: bound the box
+        if w > MAX_BOX_FRAMES * W or h > MAX_BOX_FRAMES * H:
+            raise BoxError(f"box {b} is over {MAX_BOX_FRAMES:g} times the image ({W}x{H}) across")
         cfg = self.config
         self._shape = img.shape
         self._grey = bool(
@@ -235,20 +249,33 @@ class Tracker:
             self._update_models(feats, idx, wins, best, desc, score)
             if self._weighs_cues:
                 self._update_reliability(wins, best, cue_sims)
-        # the chosen candidate's mask, resampled from working pixels onto the frame's box
-        x0, y0 = int(round(wins[best, 0])), int(round(wins[best, 1]))
-        sub = masks[best, max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
-        mw, mh = max(int(round(w)), 1), max(int(round(h)), 1)
-        mask = (
-            cv2.resize(sub, (mw, mh), interpolation=cv2.INTER_NEAREST).astype(bool)
-            if sub.size
-            else None
-        )
-        return TrackResult(
-            box, conf, False, predicted, mask, (int(round(box[0])), int(round(box[1])))
-        )
+        mask, offset = self._frame_mask(masks[best], wins[best], box, img.shape)
+        return TrackResult(box, conf, False, predicted, mask, offset)
 
     # -- internals ------------------------------------------------------------------------
+    def _frame_mask(
+        self,
+        mask: NDArray[np.bool_],
+        win: NDArray[np.float64],
+        box: Box,
+        shape: tuple[int, ...],
+    ) -> tuple[NDArray[np.bool_] | None, tuple[int, int]]:
+        """The candidate's working-pixel mask resampled onto the part of ``box`` inside the
+        frame, and its top-left corner; bounded by the frame's size however large the box."""
+        x0, y0 = int(round(win[0])), int(round(win[1]))
+        sub = mask[max(y0, 0) : y0 + self._th, max(x0, 0) : x0 + self._tw].astype(np.uint8)
+        bx, by = int(round(box[0])), int(round(box[1]))
+        mw, mh = max(int(round(box[2])), 1), max(int(round(box[3])), 1)
+        # the visible part of the box, in frame pixels
+        xa, ya = max(bx, 0), max(by, 0)
+        xb, yb = min(bx + mw, shape[1]), min(by + mh, shape[0])
+        if not sub.size or xa >= xb or ya >= yb:
+            return None, (bx, by)
+        # the same nearest-neighbour sampling as resizing to the whole box, over its visible part
+        cols = ((np.arange(xa, xb) - bx) * sub.shape[1] // mw).clip(0, sub.shape[1] - 1)
+        rows = ((np.arange(ya, yb) - by) * sub.shape[0] // mh).clip(0, sub.shape[0] - 1)
+        return sub[np.ix_(rows, cols)].astype(bool), (xa, ya)
+
     @property
     def _weighs_cues(self) -> bool:
         """Shape and colour are weighted by their reliability (hand-crafted descriptors only)."""
