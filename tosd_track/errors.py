@@ -12,6 +12,7 @@ __all__ = [
     "ConfigError",
     "DatasetError",
     "FrameError",
+    "OutputError",
     "ResultFormatError",
     "TosdError",
     "TrackerStateError",
@@ -44,3 +45,7 @@ class ConfigError(TosdError):
 
 class TrackerStateError(TosdError):
     """A tracker method was called in the wrong state (e.g. ``update`` before ``init``)."""
+
+
+class OutputError(TosdError):
+    """An output folder cannot be made or written, or another run is writing to it."""

@@ -16,9 +16,9 @@ from numpy.typing import NDArray
 from .annotate import VideoWriter, draw_result
 from .config import TrackerConfig
 from .datasets import load_otb_sequence, load_vot_sequence, open_frames
-from .errors import BoxError
+from .errors import BoxError, FrameError
+from .outputs import StagedFiles, output_folder
 from .progress import Progress
-from .results.otb import write_otb_result
 from .tracker import Tracker, TrackResult
 
 __all__ = ["TrackOutput", "parse_box", "track", "track_frames"]
@@ -98,40 +98,45 @@ def track(
             raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
         box = default_box
     tracker = Tracker(config)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path, otb_path = out / f"{name}.csv", out / f"{name}.txt"
-    writer = VideoWriter(out / f"{name}.mp4", fps) if video else None
     boxes: list[Box] = []
     lost = 0
     spent = 0.0
-    tmp = csv_path.with_suffix(".csv.tmp")
-    try:
-        with tmp.open("w", newline="") as f, Progress(None, f"tracking {name}") as bar:
-            rows = csv.writer(f)
-            rows.writerow(["frame", "x", "y", "w", "h", "score", "lost"])
-            for i, (frame, res, dt) in enumerate(track_frames(frames, box, tracker)):
-                spent += dt
-                b, score, is_lost = (
-                    (box, 1.0, False) if res is None else (res.box, res.score, res.lost)
-                )
-                lost += is_lost
-                boxes.append(b)
-                rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost)])
-                if writer is not None:
-                    writer.write(draw_result(frame, res, i, box))
-                if progress:
-                    bar.update()
-        tmp.replace(csv_path)
-    finally:
-        tmp.unlink(missing_ok=True)
-        if writer is not None:
-            writer.close()
-    write_otb_result(out, name, np.array(boxes))
+    # the outputs replace any earlier ones only once all of them are complete
+    with output_folder(out) as folder, StagedFiles() as staged:
+        csv_path, otb_path = folder / f"{name}.csv", folder / f"{name}.txt"
+        video_path = folder / f"{name}.mp4"
+        writer = VideoWriter(staged.path(video_path), fps) if video else None
+        try:
+            with (
+                staged.path(csv_path).open("w", newline="") as f,
+                Progress(None, f"tracking {name}") as bar,
+            ):
+                rows = csv.writer(f)
+                rows.writerow(["frame", "x", "y", "w", "h", "score", "lost"])
+                for i, (frame, res, dt) in enumerate(track_frames(frames, box, tracker)):
+                    spent += dt
+                    b, score, is_lost = (
+                        (box, 1.0, False) if res is None else (res.box, res.score, res.lost)
+                    )
+                    lost += is_lost
+                    boxes.append(b)
+                    rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost)])
+                    if writer is not None:
+                        writer.write(draw_result(frame, res, i, box))
+                    if progress:
+                        bar.update()
+        finally:
+            if writer is not None:
+                writer.close()
+        if not boxes:
+            raise FrameError(f"{source}: no frames to track")
+        staged.path(otb_path).write_text(
+            "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in boxes)
+        )
     return TrackOutput(
         csv_path,
         otb_path,
-        writer.path if writer else None,
+        video_path if video else None,
         len(boxes),
         lost,
         len(boxes) / spent if spent else float("nan"),
