@@ -95,6 +95,10 @@ class BenchConfig:
             raise ConfigError("workers, repetitions and skip must be >= 1")
         if self.convention not in ("vot", "pysot"):
             raise ConfigError(f"convention must be 'vot' or 'pysot', got {self.convention!r}")
+        if len(self.interval) != 2 or not 0 <= self.interval[0] < self.interval[1]:
+            raise ConfigError(
+                f"interval must be [low, high] with 0 <= low < high, got {list(self.interval)}"
+            )
 
     @classmethod
     def from_toml(cls, path: str | Path | None, **overrides: Any) -> BenchConfig:
@@ -110,19 +114,20 @@ class BenchConfig:
                 data = tomllib.loads(p.read_text(encoding="utf-8"))
             except OSError as exc:
                 raise ConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+            except UnicodeDecodeError:
+                raise ConfigError(f"{p}: not a UTF-8 text file") from None
             except tomllib.TOMLDecodeError as exc:
                 raise ConfigError(f"{p}: {exc}") from None
+            except RecursionError:  # tomllib recurses into nested arrays and tables
+                raise ConfigError(f"{p}: values nested too deeply") from None
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
         if unknown:
             raise ConfigError(f"{p}: unknown keys: {', '.join(unknown)}")
         data.update({k: v for k, v in overrides.items() if v is not None})
-        for k in ("data", "out", "gt", "compare"):
-            if data.get(k) is not None:
-                data[k] = Path(data[k])
-        for k in ("trackers", "sequences", "interval"):
-            if data.get(k) is not None:
-                data[k] = tuple(data[k])
+        from .config import check_types  # exact types: `force = "no"` must not mean True
+
+        data = check_types(cls, data, str(p))
         missing = [k for k in ("kind", "data") if k not in data]
         if missing:
             raise ConfigError(f"{p}: missing {', '.join(missing)} (in the file or as flags)")
@@ -130,7 +135,12 @@ class BenchConfig:
         data.setdefault("out", Path("out") / f"bench-{data['kind']}")
         if not Path(data["data"]).is_dir() and data.get("gt") is None:
             raise ConfigError(f"{data['data']}: dataset folder not found")
-        return cls(**data)
+        try:
+            return cls(**data)
+        except ConfigError as exc:
+            if path is None or str(exc).startswith(str(p)):
+                raise
+            raise ConfigError(f"{p}: {exc}") from None
 
 
 def tracker_folder(name: str) -> str:

@@ -9,9 +9,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import types
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args, get_origin
 
 from .errors import ConfigError
 
@@ -20,9 +23,111 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["CONFIG_DIR", "TrackerConfig", "available_configs", "load_config"]
+__all__ = ["CONFIG_DIR", "TrackerConfig", "available_configs", "check_types", "load_config"]
 
 CONFIG_DIR = Path(__file__).with_name("configs")
+
+
+class _Mismatch(Exception):
+    """A value does not fit an annotation; ``expected`` says what would have."""
+
+    def __init__(self, expected: str) -> None:
+        super().__init__(expected)
+        self.expected = expected
+
+
+def _noun(tp: Any) -> str:
+    names = {bool: "bool", int: "int", float: "finite number", str: "string", Path: "path"}
+    return names.get(tp, getattr(tp, "__name__", str(tp)))
+
+
+def _describe(tp: Any) -> str:
+    """What a value of annotation ``tp`` looks like in a TOML file."""
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in args)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_describe(a) for a in args if a is not type(None))
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_noun(args[0])}s"
+        return f"a list of {len(args)} {_noun(args[0])}s"
+    noun = _noun(tp)
+    return f"an {noun}" if noun[0] in "aeiou" else f"a {noun}"
+
+
+def _convert(value: Any, tp: Any) -> Any:
+    """``value`` as a ``tp`` (lists become tuples, strings paths), or raise :class:`_Mismatch`."""
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is Literal:
+        # `type(a) is type(value)`: True == 1 must not pass as the literal 1
+        if any(value == a and type(value) is type(a) for a in args):
+            return value
+        raise _Mismatch(_describe(tp))
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return _convert(value, a)
+            except _Mismatch:
+                pass
+        raise _Mismatch(_describe(tp))
+    if origin is tuple:
+        variadic = len(args) == 2 and args[1] is Ellipsis
+        if not isinstance(value, list | tuple) or (not variadic and len(value) != len(args)):
+            raise _Mismatch(_describe(tp))
+        item_types = [args[0]] * len(value) if variadic else list(args)
+        try:
+            return tuple(_convert(v, t) for v, t in zip(value, item_types, strict=True))
+        except _Mismatch:
+            raise _Mismatch(_describe(tp)) from None
+    # bool is an int subclass: test it first and keep it out of int and float fields
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+    elif tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif tp is float:
+        if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value):
+            return float(value)
+    elif tp is str:
+        if isinstance(value, str):
+            return value
+    elif tp is Path:
+        if isinstance(value, Path) or (isinstance(value, str) and value):
+            return Path(value)
+    else:  # pragma: no cover - an annotation this checker does not know is a programming error
+        raise TypeError(f"check_types: unsupported annotation {tp!r}")
+    raise _Mismatch(_describe(tp))
+
+
+def check_types(cls: type, data: Mapping[str, Any], source: str) -> dict[str, Any]:
+    """``data`` checked exactly against the field annotations of dataclass ``cls``.
+
+    A bool field takes only a bool, an int field an int (not a bool), a float field an int or a
+    finite float (not a bool), a str field a string, a ``Path`` field a non-empty string, a tuple
+    field a list of the right length and item types, a ``Literal`` field one of its values. TOML
+    has no null: ``None`` passes only where the annotation allows it. Returns the values converted
+    to the field types (lists to tuples, strings to paths, ints to floats); unknown keys are left
+    for the caller to reject. A mismatch is a :class:`ConfigError` naming ``source``, the key and
+    the value.
+    """
+    hints = typing.get_type_hints(cls)
+    out = dict(data)
+    for key, value in data.items():
+        if key not in hints:
+            continue
+        try:
+            out[key] = _convert(value, hints[key])
+        except _Mismatch as exc:
+            shown = repr(value)
+            shown = shown if len(shown) <= 80 else shown[:77] + "..."
+            raise ConfigError(f"{source}: {key} must be {exc.expected}, got {shown}") from None
+    return out
 
 
 @dataclass(frozen=True)
@@ -154,9 +259,7 @@ class TrackerConfig:
         unknown = sorted(set(data) - set(fields))
         if unknown:
             raise ConfigError(f"{source}: unknown keys: {', '.join(unknown)}")
-        values = dict(data)
-        if "color_bins" in values:
-            values["color_bins"] = tuple(int(b) for b in values["color_bins"])
+        values = check_types(cls, data, source)
         values.setdefault("name", name)
         try:
             return cls(**values)
@@ -183,6 +286,12 @@ def load_config(config: str | Path | TrackerConfig) -> TrackerConfig:
         raise ConfigError(f"{path}: configuration file not found")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    except RecursionError:  # tomllib recurses into nested arrays and tables
+        raise ConfigError(f"{path}: values nested too deeply") from None
     return TrackerConfig.from_mapping(data, path.stem, str(path))
