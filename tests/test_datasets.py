@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from tosd_track.datasets import OTB_SPANS, load_otb, load_otb_sequence, load_vot, load_vot_sequence
 from tosd_track.errors import DatasetError, FrameError, TosdError
-from tosd_track.regions import polygons_to_boxes_area, polygons_to_boxes_minmax
+from tosd_track.regions import init_box, polygons_to_boxes_area, polygons_to_boxes_minmax
 
 from .conftest import write_images, write_otb_sequence
 
@@ -123,6 +124,58 @@ def test_empty_and_missing_dataset_folders(tmp_path: Path) -> None:
     assert issubclass(DatasetError, ValueError) and issubclass(DatasetError, TosdError)
 
 
+def test_otb_folder_without_img_warns_unless_unrelated(tmp_path: Path) -> None:
+    write_otb_sequence(tmp_path, "Good", _boxes(3))
+    flat = tmp_path / "Flat"  # frames beside the ground truth, not in img/
+    write_images(flat, range(1, 4))
+    (flat / "groundtruth_rect.txt").write_text("1,2,3,4\n" * 3)
+    (tmp_path / "NoImg").mkdir()
+    (tmp_path / "NoImg" / "groundtruth_rect.1.txt").write_text("1,2,3,4\n")
+    for quiet in (".cache", "notes"):  # hidden, and unrelated to any sequence
+        (tmp_path / quiet).mkdir()
+        (tmp_path / quiet / "readme.md").write_text("x")
+    (tmp_path / "list.txt").write_text("Good\n")
+    with pytest.warns(UserWarning) as record:
+        (seq,) = load_otb(tmp_path)
+    assert seq.name == "Good"
+    assert sorted(str(w.message) for w in record) == [
+        f"{tmp_path / name}: no img/ folder (the OTB layout is <Seq>/img/0001.jpg); "
+        "sequence not loaded"
+        for name in ("Flat", "NoImg")
+    ]
+
+
+def test_otb_nan_and_negative_ground_truth_warns_once(tmp_path: Path) -> None:
+    boxes = _boxes(8)
+    boxes[3] = [np.nan] * 4
+    boxes[5, 2] = -4
+    boxes[6, 3] = np.nan
+    write_otb_sequence(tmp_path, "Seq", boxes)
+    with pytest.warns(UserWarning) as record:
+        (seq,) = load_otb(tmp_path)
+    gt = tmp_path / "Seq" / "groundtruth_rect.txt"
+    assert [str(w.message) for w in record] == [
+        f"{gt}: 3 ground-truth boxes are NaN or of negative size, the first at line 4 "
+        "(one-pass scoring counts them as misses)"
+    ]
+    assert np.isnan(seq.boxes[3]).all()
+    # line numbers are the file's, also where the official span skips its first lines (Tiger1)
+    boxes = _boxes(45)
+    boxes[10] = [np.nan] * 4
+    write_otb_sequence(tmp_path / "t", "Tiger1", boxes)
+    with pytest.warns(UserWarning, match=r"1 ground-truth boxes .* first at line 11 "):
+        load_otb(tmp_path / "t")
+
+
+def test_otb_clean_ground_truth_gives_no_warning(tmp_path: Path) -> None:
+    boxes = _boxes(4)
+    boxes[-1] = 0  # all-zero: the toolkits' "no target" (Board, Twinnings), not a warning
+    write_otb_sequence(tmp_path, "Seq", boxes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_otb(tmp_path)
+
+
 def _write_vot(
     root: Path, name: str, lines: list[str], color: bool, n_frames: int | None = None
 ) -> Path:
@@ -176,6 +229,33 @@ def test_polygon_to_box_conversions() -> None:
     # pysot: area-preserving side lengths plus one, centred on the corners' mean
     np.testing.assert_allclose((area[2] - 1) * (area[3] - 1), 40.0)
     np.testing.assert_allclose(area[:2] + (area[2:] - 1) / 2, [50, 50])
+
+
+@pytest.mark.parametrize(
+    ("first", "others", "box"),
+    [
+        # a triangle: padded to 4 points for the polygon array, but its init box is min-max
+        ("500,417,548,430,520,464", ["1,2,3,4"], (500, 417, 48, 47)),
+        ("500,417,548,430,520,464", ["0,0,10,0,10,10,0,10,5,12"], (500, 417, 48, 47)),
+        ("0,0,10,0,12,6,10,12,0,12", ["1,2,3,4"], (0, 0, 12, 12)),  # 5 points
+        ("1,1,5,1,7,4,5,7,1,7,0,4", [], (0, 1, 7, 6)),  # 6 points
+    ],
+)
+def test_vot_polygon_init_box_is_min_max_unless_4_points(
+    tmp_path: Path, first: str, others: list[str], box: tuple[float, ...]
+) -> None:
+    """The init box follows the documented rule whatever the point count (issue 16)."""
+    _write_vot(tmp_path, "a", [first, *others], color=True)
+    seq = load_vot_sequence(tmp_path / "a")
+    assert seq.init_box == pytest.approx(box)
+    np.testing.assert_allclose(seq.boxes[0], box)  # the same as the min-max ground-truth box
+    assert init_box([float(v) for v in first.split(",")]) == pytest.approx(box)
+
+
+def test_vot_odd_polygon_names_file_and_line(tmp_path: Path) -> None:
+    _write_vot(tmp_path, "a", ["1,1,11,1,11,6,1,6", "1,1,11,1,11,6,1"], color=True)
+    with pytest.raises(DatasetError, match=r"a/groundtruth\.txt:2: expected .* got 7 values"):
+        load_vot_sequence(tmp_path / "a")
 
 
 # -- real data -------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "box_center",
     "boxes_to_polygons",
+    "init_box",
     "polygons_to_boxes_area",
     "polygons_to_boxes_minmax",
 ]
@@ -71,6 +72,21 @@ def polygons_to_boxes_area(polygons: ArrayLike) -> FloatArray:
     w = s * (x2 - x1) + 1
     h = s * (y2 - y1) + 1
     return np.stack([cx - (w - 1) / 2, cy - (h - 1) / 2, w, h], axis=1)
+
+
+def init_box(region: ArrayLike) -> tuple[float, float, float, float]:
+    """The box a tracker is initialised with from one region *as annotated*.
+
+    4 values are a box, taken as is; a 4-point polygon gives pysot's area-preserving box; any
+    other polygon (3, 5, ... points) its min-max box. Pass the region as read, never a row padded
+    to a common width (``regions_to_polygons`` pads a triangle to 4 points by repeating its last
+    corner, which the 4-point formula would misread as a quadrilateral).
+    """
+    r = np.asarray(region, dtype=np.float64).reshape(-1)
+    if len(r) == 4:
+        return (float(r[0]), float(r[1]), float(r[2]), float(r[3]))
+    x, y, w, h = polygons_to_boxes_area(r)[0]
+    return (float(x), float(y), float(w), float(h))
 
 
 def boxes_to_polygons(boxes: ArrayLike) -> FloatArray:

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
-from ..regions import boxes_to_polygons, polygons_to_boxes_area, polygons_to_boxes_minmax
+from ..regions import boxes_to_polygons, init_box, polygons_to_boxes_minmax
 from .sequence import IMAGE_SUFFIXES, Sequence, read_image
 from .textio import parse_number_lines, read_lines
 
@@ -27,7 +27,12 @@ def _valid_region_count(n: int) -> bool:
 
 
 def regions_to_polygons(rows: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """Stack VOT region rows into ``(N, 2K)`` polygons; rectangles become 4 corners, unknown NaN."""
+    """Stack VOT region rows into ``(N, 2K)`` polygons; rectangles become 4 corners, unknown NaN.
+
+    Shorter polygons are padded to the common width (at least 8) by repeating their last point:
+    the area and the min-max box are unchanged, the point count is not (see
+    :func:`~tosd_track.regions.init_box`).
+    """
     width = max([8] + [len(r) for r in rows if len(r) >= 6])
     out = np.full((len(rows), width), np.nan)
     for i, r in enumerate(rows):
@@ -105,11 +110,9 @@ def load_vot_sequence(seq_dir: str | Path) -> Sequence:
         boxes = np.stack([r if len(r) == 4 else np.full(4, np.nan) for r in rows])
     else:
         boxes = polygons_to_boxes_minmax(polygons)
-    first = rows[0]
-    if polygons is None or len(first) == 4:
-        init = tuple(float(v) for v in boxes[0])
-    else:
-        init = tuple(float(v) for v in polygons_to_boxes_area(polygons[:1])[0])
+    # from the first region as annotated: its padded row would turn a triangle into a 4-point
+    # polygon and get pysot's rectangle formula
+    init = init_box(rows[0]) if len(rows[0]) != 1 else tuple(float(v) for v in boxes[0])
     h, w = read_image(frames[0]).shape[:2]
     return Sequence(
         name=seq_dir.name,
