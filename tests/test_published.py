@@ -94,6 +94,74 @@ def test_json_errors(tmp_path: Path) -> None:
         load_pysot_json(tmp_path / "d.json")
 
 
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("width", "abc", "sequence 'S': width must be an integer >= 0, got 'abc'"),
+        ("height", -1, "sequence 'S': height must be an integer >= 0, got -1"),
+        ("width", True, "sequence 'S': width must be an integer >= 0, got True"),
+        ("attr", 5, "sequence 'S': attr must be a list of strings, got 5"),
+        ("attr", [1], "sequence 'S': attr must be a list of strings, got [1]"),
+        ("init_rect", "abc", "sequence 'S': init_rect is not a list of numbers"),
+        ("init_rect", [1, 2, 3], "sequence 'S': init_rect has 3 values"),
+        ("init_rect", [1, 2, 3, 4, 5, 6, 7], "sequence 'S': init_rect has 7 values"),
+        ("gt_rect", "abc", "sequence 'S': gt_rect must be a non-empty list"),
+        ("gt_rect", [[1, 2, 3, 4], "x", [1, 2, 3, 4]], "sequence 'S': gt_rect[1] is not a list"),
+        ("gt_rect", [[1, 2, 3, 4], [1, [2], 3, 4], [1, 2, 3, 4]], "gt_rect[1] is not a list"),
+        ("gt_rect", [[1, 2, 3, 4], [1, 2, True, 4], [1, 2, 3, 4]], "gt_rect[1] is not a list"),
+        ("gt_rect", [[1, 2, 3, 4]] * 2 + [[1, 2, 3, 1e400]], "gt_rect[2] has an infinite value"),
+        ("img_names", "abc", "sequence 'S': img_names must be a list of strings"),
+        ("img_names", [1, 2, 3], "sequence 'S': img_names must be a list of strings"),
+        ("video_dir", 3, "sequence 'S': video_dir must be a string, got 3"),
+        ("occlusion", 5, "sequence 'S': tag 'occlusion' must be a list of 0/1, got 5"),
+        ("occlusion", [0, 2, 1], "sequence 'S': tag 'occlusion'[1] must be 0 or 1, got 2"),
+    ],
+)
+def test_json_field_types(tmp_path: Path, field: str, value: object, message: str) -> None:
+    """Every field of a wrong type is a DatasetError naming file, sequence and field (issue 16)."""
+    entry = {**_otb_entry(3), field: value}
+    path = _write_json(tmp_path / "x.json", {"S": entry})
+    with pytest.raises(DatasetError) as exc:
+        load_pysot_json(path)
+    text = str(exc.value)
+    assert text.startswith(f"{path}: ") and message in text and "\n" not in text, text
+
+
+@pytest.mark.parametrize(
+    "text", ["[" * 100_000 + "]" * 100_000, '{"S": ' + "[" * 100_000 + "]" * 100_000 + "}", "3"]
+)
+def test_json_deep_nesting_and_top_level(tmp_path: Path, text: str) -> None:
+    (tmp_path / "x.json").write_text(text)
+    with pytest.raises(DatasetError, match=r"x\.json: not a pysot dataset"):
+        load_pysot_json(tmp_path / "x.json")
+
+
+def test_json_triangle_init_rect_is_min_max(tmp_path: Path) -> None:
+    entry = {
+        "video_dir": "t",
+        "init_rect": [500, 417, 548, 430, 520, 464],
+        "img_names": ["a", "b"],
+        "gt_rect": [[500, 417, 548, 430, 520, 464], [1, 2, 3, 4]],
+        "width": 1000,
+        "height": 800,
+    }
+    (seq,) = load_pysot_json(_write_json(tmp_path / "v.json", {"t": entry}))
+    assert seq.init_box == pytest.approx((500, 417, 48, 47))
+
+
+def test_json_nan_and_negative_ground_truth_warns_once(tmp_path: Path) -> None:
+    entry = _otb_entry(6)
+    entry["gt_rect"][2] = [1, 2, -3, 4]
+    entry["gt_rect"][4] = [1, 2, 3, float("nan")]
+    path = _write_json(tmp_path / "n.json", {"S": entry})
+    with pytest.warns(UserWarning) as record:
+        load_pysot_json(path)
+    assert [str(w.message) for w in record] == [
+        f"{path}: sequence 'S': 2 gt_rect entries are NaN or of negative size, the first "
+        "gt_rect[2] (one-pass scoring counts them as misses)"
+    ]
+
+
 def test_missing_and_mismatched_results(tmp_path: Path) -> None:
     data = {f"S{i}": _otb_entry(10, folder=f"S{i}") for i in range(4)}
     js = _write_json(tmp_path / "d.json", data)

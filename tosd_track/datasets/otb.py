@@ -7,6 +7,7 @@ got10k do not shift them and neither do we: see :mod:`tosd_track.regions`).
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -64,6 +65,35 @@ def _read_boxes(path: Path) -> np.ndarray:
     return np.stack(rows)
 
 
+def _warn_invalid_boxes(path: Path, boxes: np.ndarray, first_line: int) -> None:
+    """One warning per file for boxes one-pass scoring counts as misses: NaN or negative size.
+
+    (All-zero boxes, as OTB ships at the end of Board and Twinnings, are left silent: they are
+    the toolkits' own convention for "no target".)
+    """
+    bad = ~np.isfinite(boxes).all(axis=1) | (boxes[:, 2] < 0) | (boxes[:, 3] < 0)
+    if bad.any():
+        warnings.warn(
+            f"{path}: {int(bad.sum())} ground-truth boxes are NaN or of negative size, the first "
+            f"at line {first_line + int(np.argmax(bad))} (one-pass scoring counts them as misses)",
+            stacklevel=3,
+        )
+
+
+def _looks_like_sequence(folder: Path) -> bool:
+    """Whether a folder without ``img/`` was meant as a sequence: it has a ground-truth file or
+    images. Hidden folders and anything else (notes, archives, other layouts) stay silent."""
+    if folder.name.startswith("."):
+        return False
+    try:
+        return any(
+            p.name.lower().startswith("groundtruth") or p.suffix.lower() in IMAGE_SUFFIXES
+            for p in folder.iterdir()
+        )
+    except OSError:
+        return False
+
+
 def _ground_truth_files(seq_dir: Path) -> list[tuple[str, Path]]:
     """(name, gt file) pairs; multi-target folders give ``<Seq>-1``, ``<Seq>-2`` like pysot."""
     single = seq_dir / "groundtruth_rect.txt"
@@ -109,9 +139,11 @@ def load_otb_sequence(seq_dir: str | Path) -> list[Sequence]:
         if span is None:
             first = min(images)
             span = FrameSpan(start=first, end=None, gt_from=first)
-        boxes = boxes[span.start - span.gt_from :]
+        skip = span.start - span.gt_from
+        boxes = boxes[skip:]
         if span.end is not None:
             boxes = boxes[: span.end - span.start + 1]
+        _warn_invalid_boxes(gt_path, boxes, first_line=skip + 1)
         numbers = range(span.start, span.start + len(boxes))
         missing = [n for n in numbers if n not in images]
         if missing:
@@ -136,11 +168,23 @@ def load_otb_sequence(seq_dir: str | Path) -> list[Sequence]:
 
 
 def load_otb(root: str | Path) -> list[Sequence]:
-    """Load every OTB sequence under ``root`` (one folder per sequence), sorted by name."""
+    """Load every OTB sequence under ``root`` (one folder per sequence), sorted by name.
+
+    A folder without ``img/`` that looks like a sequence (a ground-truth file or images in it) is
+    left out with a warning naming it; hidden folders and other folders are left out silently.
+    """
     root = Path(root)
     if not root.is_dir():
         raise DatasetError(f"{root}: dataset folder not found")
-    seq_dirs = sorted(p for p in root.iterdir() if (p / "img").is_dir())
+    seq_dirs = []
+    for p in sorted(root.iterdir()):
+        if (p / "img").is_dir():
+            seq_dirs.append(p)
+        elif p.is_dir() and _looks_like_sequence(p):
+            warnings.warn(
+                f"{p}: no img/ folder (the OTB layout is <Seq>/img/0001.jpg); sequence not loaded",
+                stacklevel=2,
+            )
     if not seq_dirs:
         raise DatasetError(
             f"{root}: no OTB sequences found (expected folders <Seq>/img/ with groundtruth_rect.txt)"

@@ -13,13 +13,14 @@ empty tag lists (``[]``, ignored as pysot ignores them).
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import DatasetError
-from ..regions import polygons_to_boxes_area, polygons_to_boxes_minmax
+from ..regions import init_box, polygons_to_boxes_minmax
 from .sequence import FrameList, Sequence
 from .vot import regions_to_polygons
 
@@ -27,47 +28,126 @@ __all__ = ["VOT_TAGS", "load_pysot_json"]
 
 VOT_TAGS = ("camera_motion", "illum_change", "motion_change", "size_change", "occlusion")
 _REQUIRED = ("img_names", "gt_rect")
+# keys whose value is not a per-frame tag list
+_FIELDS = ("video_dir", "init_rect", "img_names", "gt_rect", "attr", "width", "height")
 
 
-def _rows(path: Path, name: str, gt: Any) -> list[np.ndarray]:
+def _is_number(v: Any) -> bool:
+    # exact types: json gives bool for true/false, and True must not pass as the coordinate 1
+    return type(v) in (int, float)
+
+
+def _check_region(where: str, value: Any) -> None:
+    """One region is 4 values, or an even number >= 6, all numbers (NaN: an unknown frame)."""
+    if not isinstance(value, list) or not all(_is_number(v) for v in value):
+        raise DatasetError(f"{where} is not a list of numbers")
+    n = len(value)
+    if not (n == 4 or (n >= 6 and n % 2 == 0)):
+        raise DatasetError(f"{where} has {n} values (expected 4 or an even number >= 6)")
+
+
+def _as_floats(where: str, value: list[Any]) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=np.float64)
+    except OverflowError:  # an integer beyond the float range
+        raise DatasetError(f"{where} has a value out of range") from None
+    if np.isinf(a).any():
+        if a.ndim == 2:  # a whole gt_rect: name the entry
+            where = f"{where}[{int(np.argmax(np.isinf(a).any(axis=1)))}]"
+        raise DatasetError(f"{where} has an infinite value")
+    return a
+
+
+def _region(where: str, value: Any) -> np.ndarray:
+    _check_region(where, value)
+    return _as_floats(where, value)
+
+
+def _rows(where: str, gt: Any) -> list[np.ndarray]:
     if not isinstance(gt, list) or not gt:
-        raise DatasetError(f"{path}: sequence {name!r}: gt_rect must be a non-empty list")
-    try:  # fast path: every row has the same valid length
-        arr = np.asarray(gt, dtype=np.float64)
-        if arr.ndim == 2 and (arr.shape[1] == 4 or (arr.shape[1] >= 6 and arr.shape[1] % 2 == 0)):
-            return list(arr)
-    except (TypeError, ValueError):
-        pass
-    rows = []
+        raise DatasetError(f"{where}: gt_rect must be a non-empty list")
     for i, r in enumerate(gt):
-        try:
-            a = np.asarray(r, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise DatasetError(
-                f"{path}: sequence {name!r}: gt_rect[{i}] is not a list of numbers"
-            ) from None
-        if not (len(a) == 4 or (len(a) >= 6 and len(a) % 2 == 0)):
-            raise DatasetError(
-                f"{path}: sequence {name!r}: gt_rect[{i}] has {len(a)} values (expected 4 or an even number >= 6)"
-            )
-        rows.append(a)
-    return rows
+        _check_region(f"{where}: gt_rect[{i}]", r)
+    if len({len(r) for r in gt}) == 1:  # one width: one numpy call for the whole sequence
+        return list(_as_floats(f"{where}: gt_rect", gt))
+    return [_as_floats(f"{where}: gt_rect[{i}]", r) for i, r in enumerate(gt)]
+
+
+def _size(where: str, meta: dict[str, Any], key: str) -> int:
+    value = meta.get(key, 0)
+    if type(value) is not int or value < 0:
+        raise DatasetError(f"{where}: {key} must be an integer >= 0, got {_short(value)}")
+    return value
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _tags(where: str, meta: dict[str, Any], n: int) -> dict[str, np.ndarray]:
+    tags = {}
+    for key, value in meta.items():
+        if key in _FIELDS:
+            continue
+        is_flags = isinstance(value, list) and all(_is_flag(v) for v in value)
+        if key in VOT_TAGS:
+            if value in ([], None):
+                continue  # pysot ignores empty tag lists
+            if not isinstance(value, list):
+                raise DatasetError(
+                    f"{where}: tag {key!r} must be a list of 0/1, got {_short(value)}"
+                )
+            if len(value) != n:
+                raise DatasetError(f"{where}: tag {key!r} has {len(value)} values for {n} frames")
+            if not is_flags:
+                i = next(i for i, v in enumerate(value) if not _is_flag(v))
+                raise DatasetError(
+                    f"{where}: tag {key!r}[{i}] must be 0 or 1, got {_short(value[i])}"
+                )
+        elif not (is_flags and len(value) == n):
+            continue  # another key (pysot's own, or a tool's): not a tag list
+        tags[key] = np.array([bool(v) for v in value], dtype=bool)
+    return tags
+
+
+def _is_flag(v: Any) -> bool:
+    return type(v) in (int, float, bool) and v in (0, 1)
+
+
+def _warn_invalid_boxes(where: str, boxes: np.ndarray) -> None:
+    """One warning for boxes that one-pass scoring counts as misses: NaN or negative size."""
+    bad = ~np.isfinite(boxes).all(axis=1) | (boxes[:, 2] < 0) | (boxes[:, 3] < 0)
+    if bad.any():
+        first = int(np.argmax(bad))
+        warnings.warn(
+            f"{where}: {int(bad.sum())} gt_rect entries are NaN or of negative size, the first "
+            f"gt_rect[{first}] (one-pass scoring counts them as misses)",
+            stacklevel=3,
+        )
 
 
 def load_pysot_json(path: str | Path, images: str | Path | None = None) -> list[Sequence]:
-    """Sequences of a pysot dataset JSON, in the file's order."""
+    """Sequences of a pysot dataset JSON, in the file's order.
+
+    Every field is checked for its type; a wrong one is a :class:`DatasetError` naming the
+    file, the sequence and the field.
+    """
     path = Path(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise DatasetError(f"{path}: cannot read file ({exc.strerror or exc})") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise DatasetError(f"{path}: not a JSON file ({exc})") from None
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError, or an int of 5000 digits
+        raise DatasetError(f"{path}: not a JSON file ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise DatasetError(f"{path}: not a pysot dataset (nested too deeply)") from None
     if not isinstance(data, dict) or not data:
         raise DatasetError(f"{path}: not a pysot dataset (expected an object of sequences)")
     root = Path(images) if images is not None else path.parent
     sequences = []
     for name, meta in data.items():
+        where = f"{path}: sequence {name!r}"
         if not isinstance(meta, dict):
             raise DatasetError(f"{path}: not a pysot dataset: entry {name!r} is not an object")
         for key in _REQUIRED:
@@ -75,48 +155,42 @@ def load_pysot_json(path: str | Path, images: str | Path | None = None) -> list[
                 raise DatasetError(
                     f"{path}: not a pysot dataset: sequence {name!r} lacks the key {key!r}"
                 )
-        rows = _rows(path, name, meta["gt_rect"])
+        rows = _rows(where, meta["gt_rect"])
         img_names = meta["img_names"]
-        if not isinstance(img_names, list) or len(img_names) != len(rows):
-            n_img = len(img_names) if isinstance(img_names, list) else 0
+        if not isinstance(img_names, list) or not all(isinstance(n, str) for n in img_names):
+            raise DatasetError(f"{where}: img_names must be a list of strings")
+        if len(img_names) != len(rows):
             raise DatasetError(
-                f"{path}: sequence {name!r}: {n_img} img_names but {len(rows)} gt_rect entries"
+                f"{where}: {len(img_names)} img_names but {len(rows)} gt_rect entries"
             )
         if all(len(r) == 4 for r in rows):
             polygons = None
             boxes = np.stack(rows)
+            _warn_invalid_boxes(where, boxes)
         else:
             polygons = regions_to_polygons(rows)
             boxes = polygons_to_boxes_minmax(polygons)
-        init = np.asarray(meta.get("init_rect", rows[0]), dtype=np.float64).reshape(-1)
-        if len(init) >= 6:
-            init = polygons_to_boxes_area(regions_to_polygons([init])[:, : max(len(init), 8)])[0]
-        size = (int(meta.get("width", 0)), int(meta.get("height", 0)))
-        tags = {}
-        for key, value in meta.items():
-            if key in VOT_TAGS or (
-                key not in ("gt_rect", "img_names", "attr")
-                and isinstance(value, list)
-                and len(value) == len(rows)
-                and all(v in (0, 1) for v in value[:50])
-            ):
-                if isinstance(value, list) and len(value) == len(rows):
-                    tags[key] = np.asarray(value, dtype=bool)
-                elif value not in ([], None):
-                    raise DatasetError(
-                        f"{path}: sequence {name!r}: tag {key!r} has {len(value)} values for {len(rows)} frames"
-                    )
-        attributes = tuple(str(a) for a in meta.get("attr", []) or [])
+        # from the region as given, never from a row padded to the common polygon width
+        init = _region(f"{where}: init_rect", meta["init_rect"]) if "init_rect" in meta else rows[0]
+        size = (_size(where, meta, "width"), _size(where, meta, "height"))
+        attr = meta.get("attr")
+        if attr is None:
+            attr = []
+        if not isinstance(attr, list) or not all(isinstance(a, str) for a in attr):
+            raise DatasetError(f"{where}: attr must be a list of strings, got {_short(attr)}")
+        video_dir = meta.get("video_dir", "")
+        if not isinstance(video_dir, str):
+            raise DatasetError(f"{where}: video_dir must be a string, got {_short(video_dir)}")
         sequences.append(
             Sequence(
                 name=str(name),
-                frames=FrameList(root, [str(p) for p in img_names]),
+                frames=FrameList(root, img_names),
                 boxes=boxes,
                 size=size,
                 polygons=polygons,
-                tags=tags,
-                attributes=attributes,
-                init_box=tuple(float(v) for v in init[:4]),  # type: ignore[arg-type]
+                tags=_tags(where, meta, len(rows)),
+                attributes=tuple(attr),
+                init_box=init_box(init),
             )
         )
     return sequences
