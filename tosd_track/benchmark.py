@@ -11,6 +11,7 @@ and torch so that ``workers`` processes use ``workers`` cores; frames are decode
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import signal
@@ -19,22 +20,23 @@ import time
 import traceback
 from collections.abc import Iterator
 from collections.abc import Sequence as Seq
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
 from .config import tomllib
 from .datasets import Sequence, select_sequences
-from .errors import ConfigError
+from .errors import ConfigError, TosdError
 from .evaluate import load_dataset
 from .metrics.vot import Convention
+from .outputs import output_folder
+from .pool import WorkerDied, WorkerPool
 from .registry import validate_tracker_name
 from .report import build_report, write_report
-from .results.otb import atomic_write_text, write_otb_result
-from .results.vot import vot_result_path, write_vot_result
+from .results.otb import atomic_write_text, read_otb_result, read_times, write_otb_result
+from .results.vot import read_vot_result, vot_result_path, write_vot_result
 from .scoring import ScoredSet, score_otb_results, score_vot_results
+from .threads import single_thread
 
 __all__ = [
     "BenchConfig",
@@ -175,27 +177,46 @@ class Executor(Protocol):
     def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]: ...
 
 
-def _single_thread() -> None:
-    """One thread for OpenCV and torch in this process (``workers`` processes, ``workers`` cores).
-
-    torch is only configured if something already imported it (our tracker does not need it;
-    importing it would cost a second per worker); the environment covers later imports.
-    """
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[var] = "1"
-    import cv2
-
-    cv2.setNumThreads(1)
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        torch.set_num_threads(1)
-
-
 def _result_path(task: Task) -> Path:
     folder = task.out / "results" / tracker_folder(task.tracker)
     if task.kind == "otb":
         return folder / f"{task.sequence.name}.txt"
     return vot_result_path(folder, task.sequence.name, task.repetition)
+
+
+def _log_path(task: Task) -> Path:
+    return task.out / "logs" / tracker_folder(task.tracker) / f"{task.sequence.name}.log"
+
+
+def _failed(task: Task, message: str, details: str) -> TaskResult:
+    """Record a failed run: its log (where it can be written) and a failed result."""
+    log = _log_path(task)
+    try:
+        atomic_write_text(log, details)
+    except OSError as exc:  # a full disk must not hide the failure itself
+        message += f" (log not written: {exc.strerror or exc})"
+    else:
+        message += f" (log: {log})"
+    return TaskResult(task.tracker, task.sequence.name, False, message)
+
+
+def _is_finished(task: Task) -> bool:
+    """Whether the task's result file is complete: a frame count that fits the sequence.
+
+    Results are written atomically, so an incomplete file was damaged or cut short by
+    something else (a full disk, a copy); it is redone, not trusted.
+    """
+    path = _result_path(task)
+    if not path.is_file():
+        return False
+    try:
+        if task.kind == "otb":
+            n = len(read_otb_result(path))
+            times = read_times(path.parent / "times" / f"{task.sequence.name}_time.txt")
+            return n == len(task.sequence) and (times is None or len(times) == n)
+        return len(read_vot_result(path).codes) == len(task.sequence)
+    except (TosdError, OSError):
+        return False
 
 
 def run_task(task: Task) -> TaskResult:
@@ -205,7 +226,7 @@ def run_task(task: Task) -> TaskResult:
 
     t0 = time.perf_counter()
     folder = task.out / "results" / tracker_folder(task.tracker)
-    log = task.out / "logs" / tracker_folder(task.tracker) / f"{task.sequence.name}.log"
+    log = _log_path(task)
     try:
         tracker = make_tracker(task.tracker)
         if task.kind == "otb":
@@ -215,11 +236,9 @@ def run_task(task: Task) -> TaskResult:
             traj, times = run_supervised(tracker, task.sequence, skip=task.skip)
             write_vot_result(folder, task.sequence.name, traj, times, task.repetition)
     except Exception as exc:  # a tracker's failure on one sequence must not stop the run
-        atomic_write_text(log, traceback.format_exc())
-        return TaskResult(
-            task.tracker, task.sequence.name, False, f"{type(exc).__name__}: {exc} (log: {log})"
-        )
-    log.unlink(missing_ok=True)
+        return _failed(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+    with contextlib.suppress(OSError):
+        log.unlink(missing_ok=True)
     return TaskResult(
         task.tracker,
         task.sequence.name,
@@ -231,36 +250,28 @@ def run_task(task: Task) -> TaskResult:
 
 
 class LocalExecutor:
-    """A pool of local worker processes (``workers == 1``: in this process)."""
+    """Local worker processes (:class:`~tosd_track.pool.WorkerPool`); ``workers == 1``: in
+    this process. A worker that dies is recorded as a failed run and the others go on."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
 
     def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]:
         if self.workers == 1 or len(tasks) <= 1:
-            _single_thread()
-            for t in tasks:
-                yield run_task(t)
+            with single_thread():
+                for t in tasks:
+                    yield run_task(t)
             return
-        pool = ProcessPoolExecutor(
-            self.workers, mp_context=get_context("spawn"), initializer=_single_thread
-        )
-        try:
-            futures: list[Future[TaskResult]] = [pool.submit(run_task, t) for t in tasks]
-            from concurrent.futures import as_completed
-
-            for f in as_completed(futures):
-                yield f.result()
-        finally:
-            # on Ctrl-C/SIGTERM: drop queued tasks, stop the workers; written results stay
-            pool.shutdown(wait=False, cancel_futures=True)
-            for p in list((getattr(pool, "_processes", None) or {}).values()):
-                p.terminate()
+        for task, res in WorkerPool(_run_task_single_thread, self.workers).map(tasks):
+            if isinstance(res, WorkerDied):
+                yield _failed(task, str(res), f"{res} while running this sequence\n")
+            else:
+                yield res
 
 
 def _run_task_single_thread(task: Task) -> TaskResult:
-    _single_thread()
-    return run_task(task)
+    with single_thread():
+        return run_task(task)
 
 
 class RayExecutor:
@@ -314,9 +325,20 @@ def run_benchmark(
         for s in sequences
         for r in range(1, reps + 1)
     ]
+    with output_folder(cfg.out):
+        return _run_locked(cfg, sequences, tasks, executor, say)
+
+
+def _run_locked(
+    cfg: BenchConfig,
+    sequences: list[Sequence],
+    tasks: list[Task],
+    executor: Executor | None,
+    say: Any,
+) -> dict[str, Any]:
     # longest sequences first, so that no worker is left alone with a long one at the end
     todo = sorted(
-        (t for t in tasks if cfg.force or not _result_path(t).is_file()),
+        (t for t in tasks if cfg.force or not _is_finished(t)),
         key=lambda t: -len(t.sequence),
     )
     if len(todo) < len(tasks):
@@ -325,9 +347,10 @@ def run_benchmark(
         )
     failed: dict[str, dict[str, str]] = {}
     old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    results = (executor or LocalExecutor(cfg.workers)).run(todo)
     try:
         done = 0
-        for res in (executor or LocalExecutor(cfg.workers)).run(todo):
+        for res in results:
             done += 1
             if res.ok:
                 fps = res.frames / res.tracker_seconds if res.tracker_seconds else float("nan")
@@ -338,6 +361,11 @@ def run_benchmark(
                 failed.setdefault(res.tracker, {})[res.sequence] = res.message
                 say(f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: FAILED {res.message}")
     finally:
+        # stops the workers at once on Ctrl-C / SIGTERM (a generator's own finally would wait
+        # for the garbage collector when the interrupt arrives outside it)
+        close = getattr(results, "close", None)
+        if close is not None:
+            close()
         signal.signal(signal.SIGTERM, old)
     # earlier runs' failures (logs left in place) are still failures
     for t in cfg.trackers:

@@ -74,6 +74,9 @@ def _bench(args: argparse.Namespace) -> int:
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     print(f"report written to {cfg.out}/report.json", file=sys.stderr)
+    if not any(t.get("sequences_scored") for t in report["trackers"].values()):
+        print(f"tosd-track: error: every run failed (logs in {cfg.out}/logs)", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -218,6 +221,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("tosd-track: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a full disk, a folder made read-only while we ran...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"tosd-track: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

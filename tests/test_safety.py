@@ -1,0 +1,234 @@
+"""Faults a hostile user tried (issue 16), each through the real command in a subprocess: interrupts
+stop every worker, a killed parent leaves none behind, a dead worker is one failed sequence,
+outputs are never lost or interleaved, and every size is bounded."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from .conftest import write_otb_sequence
+from .test_commands import EXE, _moving_square_frames, _one_line_error, cli
+
+posix = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+
+
+def _slow_dataset(root: Path, n_seq: int, n_frames: int = 80) -> Path:
+    """Sequences long enough that a run is under way when the test interrupts it."""
+    rng = np.random.default_rng(1)
+    for s in range(n_seq):
+        boxes = np.array([(10 + i % 40, 20, 16, 16) for i in range(n_frames)], float)
+        seq = write_otb_sequence(root, f"S{s:02d}", boxes)
+        for i, (x, y, w, h) in enumerate(boxes.astype(int)):
+            img = rng.integers(0, 40, (96, 128, 3), dtype=np.uint8)
+            img[y : y + h, x : x + w] = (30, 30, 220)
+            cv2.imwrite(str(seq / "img" / f"{i + 1:04d}.jpg"), img)
+    return root
+
+
+def _children(pid: int) -> list[int]:
+    """The worker processes of ``pid``."""
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        try:
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        # the pool's workers, not multiprocessing's resource tracker
+        if int(fields[1]) == pid and b"spawn_main" in cmd and b"resource_tracker" not in cmd:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    """Running (not gone, not a zombie waiting for its new parent to reap it)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _start_bench(data: Path, out: Path, workers: int = 2, tracker: str = "tosd:fusion"):  # type: ignore[no-untyped-def]
+    args = [*EXE, "bench", "otb", str(data), "--trackers", tracker, "--out", str(out)]
+    return subprocess.Popen(
+        [*args, "--workers", str(workers)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group: Ctrl-C goes to it and its workers
+    )
+
+
+def _wait_for(cond, timeout: float = 120) -> None:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.02)
+
+
+@posix
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupt_stops_every_worker_within_2s(tmp_path: Path, sig: signal.Signals) -> None:
+    data = _slow_dataset(tmp_path / "ds", 12)
+    results = tmp_path / "b/results/tosd-fusion"
+    proc = _start_bench(data, tmp_path / "b")
+    _wait_for(lambda: len(list(results.glob("*.txt"))) >= 1 and len(_children(proc.pid)) >= 2)
+    workers = _children(proc.pid)
+    t0 = time.monotonic()
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)  # as a terminal's Ctrl-C: the whole group
+    else:
+        proc.send_signal(sig)  # as `kill`: the parent alone
+    _, err = proc.communicate(timeout=30)
+    _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
+    stopped = time.monotonic() - t0
+    assert stopped < 2.0, f"stopped after {stopped:.2f} s"
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    written = sorted(p.name for p in results.glob("*"))
+    time.sleep(1.5)
+    assert sorted(p.name for p in results.glob("*")) == written  # nothing written after
+    assert len([n for n in written if n.endswith(".txt")]) < 12
+
+
+@posix
+def test_killed_parent_leaves_no_worker(tmp_path: Path) -> None:
+    data = _slow_dataset(tmp_path / "ds", 8)
+    proc = _start_bench(data, tmp_path / "b")
+    _wait_for(lambda: len(_children(proc.pid)) >= 2)
+    time.sleep(1.0)  # the workers are inside their first sequences
+    workers = _children(proc.pid)
+    proc.kill()
+    proc.communicate(timeout=30)
+    _wait_for(lambda: not any(_alive(p) for p in workers), timeout=5)
+
+
+@posix
+def test_a_dead_worker_is_a_failed_sequence_and_the_run_goes_on(tmp_path: Path) -> None:
+    data = _slow_dataset(tmp_path / "ds", 4)
+    out = tmp_path / "b"
+    proc = _start_bench(data, out)
+    _wait_for(lambda: len(_children(proc.pid)) >= 2)
+    time.sleep(1.0)
+    os.kill(_children(proc.pid)[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    report = json.loads((out / "report.json").read_text())["trackers"]["tosd:fusion"]
+    assert list(report["failed"].values()) == [
+        f"worker process died (SIGKILL) (log: {out}/logs/tosd-fusion/"
+        f"{next(iter(report['failed']))}.log)"
+    ]
+    assert report["sequences_scored"] == 3
+
+
+def test_truncated_result_is_redone(tmp_path: Path) -> None:
+    data = _slow_dataset(tmp_path / "ds", 2, n_frames=12)
+    args = ["bench", "otb", str(data), "--trackers", "cv:KCF", "--out", str(tmp_path / "b")]
+    assert cli(*args, "--workers", "1").returncode == 0
+    result = tmp_path / "b/results/cv-KCF/S00.txt"
+    lines = result.read_text().splitlines()
+    result.write_text("\n".join(lines[:5]) + "\n")  # cut short by something else
+    again = cli(*args, "--workers", "1")
+    assert again.returncode == 0 and "resuming: 1 of 2 runs already done" in again.stderr
+    assert result.read_text().splitlines() == lines
+
+
+def test_bench_fails_when_every_run_fails(tmp_path: Path) -> None:
+    data = _slow_dataset(tmp_path / "ds", 2, n_frames=12)
+    for s in ("S00", "S01"):
+        (data / s / "img/0003.jpg").write_bytes(b"")
+    out = cli("bench", "otb", str(data), "--trackers", "cv:KCF", "--out", str(tmp_path / "b"))
+    assert out.returncode == 1 and "every run failed" in out.stderr.splitlines()[-1]
+    assert "Traceback" not in out.stderr
+
+
+def test_unwritable_out_fails_before_any_run(tmp_path: Path) -> None:
+    data = _slow_dataset(tmp_path / "ds", 2, n_frames=12)
+    (tmp_path / "file").write_text("not a folder")
+    for out, needle in [
+        (tmp_path / "file", "output folder is a file"),
+        (tmp_path / "file/sub", "cannot make the output folder"),
+        (Path("/proc/tosd-track-test"), "cannot make the output folder"),
+    ]:
+        t0 = time.monotonic()
+        _one_line_error(
+            cli("bench", "otb", str(data), "--trackers", "tosd:fusion", "--out", str(out)), needle
+        )
+        assert time.monotonic() - t0 < 20  # refused before tracking anything
+    assert (tmp_path / "file").read_text() == "not a folder"
+
+
+def test_full_disk_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import tosd_track.track
+    from tosd_track.cli import main
+
+    def full(*a: object, **k: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o/x.csv"))
+
+    monkeypatch.setattr(tosd_track.track, "track", full)
+    assert main(["track", str(tmp_path), "--box", "1,1,5,5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"tosd-track: error: {tmp_path}/o/x.csv: No space left on device"]
+
+
+def _frames_folder(folder: Path, n: int) -> Path:
+    frames, _ = _moving_square_frames(n)
+    folder.mkdir()
+    for i, f in enumerate(frames):
+        cv2.imwrite(str(folder / f"{i:04d}.png"), f)
+    return folder
+
+
+def test_failed_track_keeps_the_previous_outputs(tmp_path: Path) -> None:
+    folder = _frames_folder(tmp_path / "clip", 12)
+    out = tmp_path / "o"
+    good = cli("track", str(folder), "--box", "10,20,16,16", "--out", str(out))
+    assert good.returncode == 0, good.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
+    assert set(before) == {"clip.csv", "clip.txt", "clip.mp4"}
+    (folder / "0005.png").write_bytes(b"")  # a 0-byte image mid-way
+    _one_line_error(
+        cli("track", str(folder), "--box", "10,20,16,16", "--out", str(out)), "0005.png"
+    )
+    after = {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
+    assert after == before  # nothing lost, no partial file left
+
+
+def test_refused_track_writes_nothing(tmp_path: Path) -> None:
+    folder = _frames_folder(tmp_path / "clip", 3)
+    for box in ("0,0,99999,99999", "1e20,0,5,5", "0,0,1e308,5", "0,0,1e-300,5"):
+        out = tmp_path / f"o{box.count('e')}{len(box)}"
+        t0 = time.monotonic()
+        res = cli("track", str(folder), f"--box={box}", "--out", str(out))
+        _one_line_error(res, "box")
+        assert time.monotonic() - t0 < 20 and not out.exists()
+
+
+def test_two_tracks_into_one_folder_do_not_interleave(tmp_path: Path) -> None:
+    folder = _frames_folder(tmp_path / "clip", 200)
+    out = tmp_path / "o"
+    args = [*EXE, "track", str(folder), "--box", "10,20,16,16", "--out", str(out)]
+    first = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    lock = out / ".tosd-track.lock"
+    _wait_for(lambda: lock.is_file() and lock.read_text().strip() == str(first.pid))
+    second = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    _one_line_error(second, f"another tosd-track run (pid {first.pid}) is writing here")
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    csv_rows = (out / "clip.csv").read_text().splitlines()
+    assert len(csv_rows) == 201 and len((out / "clip.txt").read_text().splitlines()) == 200

@@ -1,0 +1,174 @@
+"""A pool of worker processes that stop when told, die with their parent, and survive a dead one.
+
+``concurrent.futures.ProcessPoolExecutor`` does none of the three: its workers take Ctrl-C as a
+task error and go on with the queue, they outlive a killed parent, and one dead worker breaks
+the whole pool. Here each worker has its own pipe (a worker killed mid-message breaks only its
+own), ignores SIGINT (the parent decides, and stops everyone), exits on SIGTERM, and exits by
+itself when its parent is gone. A worker that dies is reported for the task it held and
+replaced, and the other tasks go on.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing import get_context
+from multiprocessing.connection import Connection, wait
+from multiprocessing.process import BaseProcess
+from typing import Any, Generic, TypeVar
+
+__all__ = ["WorkerDied", "WorkerPool"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+#: seconds between a worker's checks that its parent is alive
+PARENT_POLL_S = 0.2
+#: seconds a worker gets to exit on SIGTERM before it is killed
+STOP_GRACE_S = 1.0
+
+
+@dataclass(frozen=True)
+class WorkerDied:
+    """The worker running a task died (killed, out of memory, a crash in native code)."""
+
+    exitcode: int | None
+
+    def __str__(self) -> str:
+        code = self.exitcode
+        if code is not None and code < 0:
+            try:
+                name = signal.Signals(-code).name
+            except ValueError:
+                name = f"signal {-code}"
+            return f"worker process died ({name})"
+        return f"worker process died (exit code {code})"
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this process as soon as ``parent`` is gone (a ``kill -9`` leaves no orphan)."""
+    with contextlib.suppress(Exception):  # Linux: the kernel kills us when the parent dies
+        import ctypes
+
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            threading.Event().wait(PARENT_POLL_S)
+
+    threading.Thread(target=watch, name="parent watch", daemon=True).start()
+
+
+def _stop(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)  # unwinds: temporary files are removed on the way out
+
+
+def _worker(conn: Connection, parent: int, fn: Callable[[Any], Any]) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _stop)
+    _exit_with_parent(parent)
+    while True:
+        try:
+            item = conn.recv()
+        except (EOFError, OSError):
+            return
+        if item is None:
+            return
+        conn.send(fn(item))
+
+
+@dataclass
+class _Slot(Generic[T]):
+    process: BaseProcess
+    conn: Connection
+    item: T | None = None
+
+
+class WorkerPool(Generic[T, R]):
+    """Run ``fn`` over items in ``workers`` spawned processes (``fn`` and items picklable).
+
+    :meth:`map` yields ``(item, result)`` as each finishes, ``result`` a :class:`WorkerDied`
+    when the worker died on that item. Leaving the iteration early (a break, an error, Ctrl-C)
+    stops every worker: SIGTERM, then SIGKILL after :data:`STOP_GRACE_S`.
+    """
+
+    def __init__(self, fn: Callable[[T], R], workers: int) -> None:
+        self.fn = fn
+        self.workers = workers
+        self._ctx = get_context("spawn")
+
+    def _start(self) -> _Slot[T]:
+        here, there = self._ctx.Pipe()
+        p = self._ctx.Process(
+            target=_worker, args=(there, os.getpid(), self.fn), name="tosd-track worker"
+        )
+        p.daemon = True
+        p.start()
+        there.close()
+        return _Slot(p, here)
+
+    def map(self, items: Sequence[T]) -> Iterator[tuple[T, R | WorkerDied]]:
+        todo: deque[T] = deque(items)
+        slots: list[_Slot[T]] = []
+
+        def give(i: int) -> None:
+            item = todo.popleft() if todo else None
+            slots[i].item = item
+            if item is None:
+                return
+            try:
+                slots[i].conn.send(item)
+            except OSError:  # it died between two items: a fresh worker takes this one
+                self._replace(slots, i)
+                slots[i].item = item
+                slots[i].conn.send(item)
+
+        try:
+            for i in range(min(self.workers, len(todo))):
+                slots.append(self._start())
+                give(i)
+            while any(s.item is not None for s in slots):
+                busy = [s for s in slots if s.item is not None]
+                ready = set(wait([s.conn for s in busy] + [s.process.sentinel for s in busy]))
+                for i, s in enumerate(slots):
+                    if s.item is None or not (s.conn in ready or s.process.sentinel in ready):
+                        continue
+                    item = s.item
+                    try:
+                        result: R | WorkerDied = s.conn.recv()
+                    except (EOFError, OSError):  # the worker died holding this item
+                        result = WorkerDied(self._replace(slots, i))
+                    give(i)
+                    yield item, result
+        finally:
+            self._shutdown(slots)
+
+    def _replace(self, slots: list[_Slot[T]], i: int) -> int | None:
+        """Reap the dead worker of slot ``i``, start a fresh one there; the dead one's exit code."""
+        old = slots[i]
+        old.process.join(STOP_GRACE_S)
+        if old.process.is_alive():
+            old.process.kill()
+            old.process.join()
+        old.conn.close()
+        slots[i] = self._start()
+        return old.process.exitcode
+
+    @staticmethod
+    def _shutdown(slots: list[_Slot[T]]) -> None:
+        for s in slots:
+            if s.process.is_alive():
+                s.process.terminate()
+        for s in slots:
+            s.process.join(STOP_GRACE_S)
+            if s.process.is_alive():
+                s.process.kill()
+                s.process.join()
+            s.conn.close()
