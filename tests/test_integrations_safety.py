@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -195,3 +196,159 @@ def test_workspace_ini_holds_plain_values(data: Path, tmp_path: Path) -> None:
         out = cli("vot-workspace", str(data), str(tmp_path / "ws2"), python, prelude=prelude)
         one_line_error(out, needle)
     assert not (tmp_path / "ws2").exists()
+
+
+# ------------------------------------------------------------------------------ TraX server
+
+SERVERS = {
+    "module": [sys.executable, "-m", "tosd_track.integrations.trax"],
+    "cli": [*EXE, "trax"],
+}
+
+
+def start_server(
+    how: str = "module", *extra: str, timeout: str | None = None
+) -> subprocess.Popen[bytes]:
+    env = dict(os.environ)
+    env.pop("TOSD_TRACK_TRAX_TIMEOUT", None)
+    if timeout is not None:
+        env["TOSD_TRACK_TRAX_TIMEOUT"] = timeout
+    return subprocess.Popen(
+        [*SERVERS[how], *extra],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+
+
+def ended(proc: subprocess.Popen[bytes], wait: float = 60) -> subprocess.CompletedProcess[str]:
+    """The server's exit status and stderr once it has ended on its own (killed if it hangs)."""
+    try:
+        proc.wait(timeout=wait)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.stderr is not None
+    return subprocess.CompletedProcess(proc.args, proc.returncode, "", proc.stderr.read().decode())
+
+
+@pytest.mark.parametrize(
+    ("case", "how"),
+    [
+        ("box outside the image", "module"),
+        ("box outside the image", "cli"),
+        ("missing first frame", "module"),
+        ("missing later frame", "cli"),
+        ("undecodable frame", "module"),
+    ],
+)
+def test_trax_bad_frame_or_box_is_a_quit_and_one_line(
+    vot_root: Path, tmp_path: Path, case: str, how: str
+) -> None:
+    pytest.importorskip("trax")
+    from trax import TraxException
+    from trax.client import Client
+    from trax.image import FileImage
+    from trax.region import Rectangle
+
+    good = FileImage.create(str(vot_root / "ball1/00000001.jpg"))
+    (tmp_path / "bad.jpg").write_bytes(b"not a jpeg")
+    bad = {
+        "missing first frame": tmp_path / "gone.jpg",
+        "missing later frame": tmp_path / "gone.jpg",
+        "undecodable frame": tmp_path / "bad.jpg",
+    }.get(case)
+    box = (5000, 5000, 10, 10) if case == "box outside the image" else (492, 417, 48, 47)
+    needle = {
+        "box outside the image": "lies outside the image",
+        "undecodable frame": "cannot decode image",
+    }.get(case, "image file not found")
+    proc = start_server(how)
+    assert proc.stdin is not None and proc.stdout is not None
+    client = Client(
+        stream=(proc.stdin.fileno(), proc.stdout.fileno()),
+        timeout=60,
+        log=str(tmp_path / "client.log"),
+    )
+    first = FileImage.create(str(bad)) if case != "missing later frame" and bad else good
+    with pytest.raises(TraxException, match=needle):  # the client hears why
+        client.initialize({"color": first}, [(Rectangle.create(*box), {})], {})
+        client.frame({"color": FileImage.create(str(bad))}, {}, [])
+    one_line_error(ended(proc), needle)
+
+
+def test_trax_clean_session_exits_zero(vot_root: Path, tmp_path: Path) -> None:
+    pytest.importorskip("trax")
+    from trax.client import Client
+    from trax.image import FileImage
+    from trax.region import Polygon
+
+    proc = start_server("cli", "--timeout", "30")
+    assert proc.stdin is not None and proc.stdout is not None
+    client = Client(
+        stream=(proc.stdin.fileno(), proc.stdout.fileno()),
+        timeout=60,
+        log=str(tmp_path / "client.log"),
+    )
+    frame = FileImage.create(str(vot_root / "ball1/00000001.jpg"))
+    poly = Polygon.create([(492, 417), (540, 417), (540, 464), (492, 464)])
+    state, _ = client.initialize({"color": frame}, [(poly, {})], {})
+    x, _, w, _ = state[0][0].bounds()
+    assert abs(x - 492) < 1 and abs(w - 48) < 1
+    client.quit()
+    out = ended(proc)
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+
+
+@pytest.mark.parametrize(
+    ("case", "lines", "needle"),
+    [
+        ("garbage then end of input", b"hello\n@@TRAX:bogus x y\n", "without a quit message"),
+        ("broken initialize", b'@@TRAX:initialize "1,2,3,4"\n@@TRAX:frame\n', "broke the protocol"),
+        ("nothing after hello", b"", "without a quit message"),
+    ],
+)
+def test_trax_garbage_from_the_client_ends_the_server(case: str, lines: bytes, needle: str) -> None:
+    pytest.importorskip("trax")
+    proc = start_server()
+    assert proc.stdout is not None and proc.stdout.readline().startswith(b"@@TRAX:hello")
+    try:
+        out, err = proc.communicate(lines, timeout=60)  # then the input ends
+    finally:
+        proc.kill()
+    assert out.startswith(b"@@TRAX:quit") and needle.encode() in out, out
+    one_line_error(
+        subprocess.CompletedProcess(proc.args, proc.returncode, "", err.decode()), needle
+    )
+
+
+@pytest.mark.parametrize("how", ["env", "cli"])
+def test_trax_client_that_keeps_stdin_open_is_timed_out(how: str) -> None:
+    """Garbage, then silence with the pipe held open: the server gives up after the timeout."""
+    pytest.importorskip("trax")
+    proc = (
+        start_server(timeout="2")
+        if how == "env"
+        else start_server("cli", "--timeout", "2", timeout="1000")
+    )
+    assert proc.stdin is not None and proc.stdout is not None
+    assert proc.stdout.readline().startswith(b"@@TRAX:hello")
+    proc.stdin.write(b"garbage\n@@TRAX:initi")  # half a message, and the pipe stays open
+    proc.stdin.flush()
+    began = time.monotonic()
+    out = ended(proc, wait=60)
+    assert time.monotonic() - began < 30
+    one_line_error(out, "TraX client silent for 2 s")
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-1", "inf"])
+def test_trax_bad_timeout_is_one_line(value: str) -> None:
+    pytest.importorskip("trax")
+    proc = start_server(timeout=value)
+    assert proc.stdin is not None
+    proc.stdin.close()
+    one_line_error(ended(proc), "TOSD_TRACK_TRAX_TIMEOUT")
+    out = cli("trax", "--timeout", value) if value != "abc" else None
+    if out is not None:
+        one_line_error(out, f"--timeout {float(value)!r}")

@@ -113,7 +113,7 @@ def _demo(args: argparse.Namespace) -> int:
 def _trax(args: argparse.Namespace) -> int:
     from .integrations.trax import serve
 
-    serve(args.config)
+    serve(args.config, timeout=args.timeout)
     return 0
 
 
@@ -150,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     tx = sub.add_parser("trax", help="serve the tracker over TraX (for the official VOT toolkit)")
     tx.add_argument("--config", default="fusion", help="tracker configuration")
+    tx.add_argument(
+        "--timeout", type=float, help="seconds to wait for each client message (default 60)"
+    )
     tx.set_defaults(func=_trax)
 
     vw = sub.add_parser(
@@ -158,7 +161,9 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("data", help="VOT dataset folder (list.txt, sequence folders)")
     vw.add_argument("workspace", help="workspace folder to create")
     vw.add_argument("--config", default="fusion", help="tracker configuration the workspace runs")
-    vw.add_argument("--force", action="store_true", help="overwrite a non-empty workspace folder")
+    vw.add_argument(
+        "--force", action="store_true", help="replace a workspace this command wrote before"
+    )
     vw.set_defaults(func=_workspace)
 
     sc = sub.add_parser(

@@ -6,95 +6,224 @@ The configuration comes from ``--config`` or the ``TOSD_TRACK_CONFIG`` environme
 (default ``fusion``). The server accepts rectangles and polygons (a polygon is converted to its
 bounding rectangle, as the VOT toolkit converts regions for rectangle trackers) and image paths;
 it answers every frame with a rectangle and the match score as the ``confidence`` property.
-A client that sends another region or image type gets a TraX error and the server ends.
+
+A session that goes wrong (a region or image type that was not offered, a box outside the image,
+an unreadable frame, a broken protocol, a client that goes away) ends with a TraX quit message
+that gives the reason, one line on stderr and exit status 2. A client that keeps the server
+waiting longer than ``--timeout`` seconds (``TOSD_TRACK_TRAX_TIMEOUT``, default 60) for its next
+message ends the server the same way.
 """
 
 from __future__ import annotations
 
+import argparse
+import math
 import os
 import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..config import TrackerConfig
 from ..datasets.sequence import read_image
-from ..errors import ConfigError
+from ..errors import BoxError, ConfigError, FrameError, TosdError
 from ..tracker import Tracker
 
-__all__ = ["serve"]
+__all__ = ["DEFAULT_TIMEOUT", "TraxError", "main", "serve"]
+
+DEFAULT_TIMEOUT = 60.0
+TIMEOUT_ENV = "TOSD_TRACK_TRAX_TIMEOUT"
 
 
-def _box(region: object) -> tuple[float, float, float, float]:
+class TraxError(TosdError):
+    """The TraX client broke the protocol, went away, or kept the server waiting too long."""
+
+
+def _box(region: Any) -> tuple[float, float, float, float]:
     import trax
 
-    if region.type == trax.Region.RECTANGLE:  # type: ignore[attr-defined]
-        x, y, w, h = region.bounds()  # type: ignore[attr-defined]
+    if region.type == trax.Region.RECTANGLE:
+        x, y, w, h = region.bounds()
         return float(x), float(y), float(w), float(h)
-    if region.type == trax.Region.POLYGON:  # type: ignore[attr-defined]
-        pts = np.array(list(region), dtype=np.float64)  # type: ignore[call-overload]
+    if region.type == trax.Region.POLYGON:
+        pts = np.array(list(region), dtype=np.float64)
         x0, y0 = pts.min(axis=0)
         x1, y1 = pts.max(axis=0)
         return float(x0), float(y0), float(x1 - x0), float(y1 - y0)
-    raise ValueError(f"unsupported region type {region.type!r} (expected rectangle or polygon)")  # type: ignore[attr-defined]
+    raise BoxError(f"unsupported region type {region.type!r} (expected rectangle or polygon)")
 
 
-def _path(images: dict) -> str:
+def _frame(images: dict[Any, Any]) -> np.ndarray:
     import trax
 
     image = images.get(trax.ImageChannel.COLOR)
     kind = None if image is None else image.type
     kind = kind() if callable(kind) else kind  # a method on vot-trax's FileImage, else a property
     if image is None or kind != trax.Image.PATH:
-        raise ValueError(f"unsupported image type {kind!r} (expected a color image path)")
-    return str(image.path())
+        raise FrameError(f"unsupported image type {kind!r} (expected a color image path)")
+    path = Path(str(image.path()))
+    if not path.is_file():  # said here: OpenCV would add a warning line of its own
+        raise FrameError(f"{path}: image file not found")
+    return read_image(path)
 
 
-def serve(config: str | TrackerConfig = "fusion") -> None:
-    """Serve one TraX session until the client quits."""
+def _timeout(seconds: float | None) -> float:
+    """The wait limit: the argument, else the environment variable, else the default."""
+    raw: object = seconds
+    if raw is None:
+        raw = os.environ.get(TIMEOUT_ENV, DEFAULT_TIMEOUT)
+    try:
+        value = float(raw)  # type: ignore[arg-type]
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        where = f"{TIMEOUT_ENV}={raw!r}" if seconds is None else f"--timeout {raw!r}"
+        raise ConfigError(f"{where}: the TraX timeout must be a positive number of seconds")
+    return value
+
+
+class _Watchdog:
+    """Ends the process when the client keeps the server waiting too long.
+
+    vot-trax's ``Server`` takes no timeout and waits for the client inside its C library, where no
+    Python exception reaches it; a thread that watches the clock and exits the process is the one
+    way to bound that wait. Nothing is sent to the client then: it is not reading, and a write
+    could block the exit.
+    """
+
+    def __init__(self, seconds: float) -> None:
+        self.seconds = seconds
+        self._cond = threading.Condition()
+        self._what: str | None = None
+        self._deadline = 0.0
+        threading.Thread(target=self._watch, name="trax-watchdog", daemon=True).start()
+
+    @contextmanager
+    def waiting(self, what: str) -> Iterator[None]:
+        """Bound the block's time talking to the client."""
+        with self._cond:
+            self._what, self._deadline = what, time.monotonic() + self.seconds
+            self._cond.notify()
+        try:
+            yield
+        finally:
+            with self._cond:
+                self._what = None
+
+    def _watch(self) -> None:
+        with self._cond:
+            while True:
+                left = self._deadline - time.monotonic()
+                if self._what is None or left > 0:
+                    self._cond.wait(None if self._what is None else left)
+                    continue
+                print(
+                    f"tosd-track: error: TraX client silent for {self.seconds:g} s ({self._what})",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                os._exit(2)
+
+
+def _client_error(exc: Exception) -> TraxError:
+    """The one-line reason for a failed wait, without vot-trax's prefix."""
+    reason = str(exc).removeprefix("Exception when waiting for command: ").strip()
+    if reason in ("", "Unknown"):  # what libtrax says at the end of the input stream
+        return TraxError("the TraX client closed the connection without a quit message")
+    return TraxError(f"the TraX client broke the protocol: {reason}")
+
+
+def _session(trax: Any, server: Any, tracker: Tracker, watchdog: _Watchdog) -> None:
+    """Answer requests until the client quits; a bad request raises a TosdError."""
+    while True:
+        with watchdog.waiting("waiting for a request"):
+            try:
+                request = server.wait()
+            except trax.TraxException as exc:
+                raise _client_error(exc) from None
+        if request.type == trax.TraxStatus.QUIT:
+            return
+        frame = _frame(request.image)
+        if request.type == trax.TraxStatus.INITIALIZE:
+            if not request.objects:
+                raise BoxError("the TraX initialize request holds no region")
+            box = _box(request.objects[0][0])
+            tracker.init(frame, box)
+            score = 1.0
+        else:
+            res = tracker.update(frame)
+            box, score = res.box, res.score
+        with watchdog.waiting("sending the state"):
+            try:
+                server.status([(trax.Rectangle.create(*box), {"confidence": float(score)})])
+            except trax.TraxException as exc:
+                raise TraxError(f"cannot answer the TraX client: {exc}") from None
+
+
+def serve(config: str | TrackerConfig = "fusion", timeout: float | None = None) -> None:
+    """Serve one TraX session until the client quits; a failed session raises a TosdError.
+
+    ``timeout`` bounds each wait for the client (seconds; default ``TOSD_TRACK_TRAX_TIMEOUT`` or
+    60); past it the process prints one line and exits with status 2.
+    """
     try:
         import trax
     except ImportError:
         raise ConfigError(
             "the TraX server needs the vot-trax package: pip install 'tosd-track[vot]'"
         ) from None
+    import cv2
+
+    seconds = _timeout(timeout)
     tracker = Tracker(config)
-    with trax.Server(
-        [trax.Region.RECTANGLE, trax.Region.POLYGON],
-        [trax.Image.PATH],
-        ["color"],
-        tracker_name="tosd-track",
-        tracker_family="TOSD",
-    ) as server:
-        while True:
+    # stderr carries the one line that says why a session ended; OpenCV's own notes stay out
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    watchdog = _Watchdog(seconds)
+    with watchdog.waiting("starting the session"):
+        try:
+            # not as a context manager: vot-trax's ``__exit__`` prints a traceback and quits a
+            # second time, and its ``quit`` drops the handle, so that second quit fails
+            server = trax.Server(
+                [trax.Region.RECTANGLE, trax.Region.POLYGON],
+                [trax.Image.PATH],
+                ["color"],
+                tracker_name="tosd-track",
+                tracker_family="TOSD",
+            )
+        except trax.TraxException as exc:
+            raise TraxError(f"cannot start the TraX session: {exc}") from None
+    reason: str | None = None
+    try:
+        _session(trax, server, tracker, watchdog)
+    except BaseException as exc:  # the client hears why before the error goes on
+        reason = str(exc) or type(exc).__name__
+        raise
+    finally:
+        with watchdog.waiting("ending the session"):
             try:
-                request = server.wait()
-            except trax.TraxException:  # the client went away without a quit message
-                return
-            if request.type == trax.TraxStatus.QUIT:
-                return
-            try:
-                frame = read_image(Path(_path(request.image)))
-                if request.type == trax.TraxStatus.INITIALIZE:
-                    box = _box(request.objects[0][0])
-                    tracker.init(frame, box)
-                    score = 1.0
-                else:
-                    res = tracker.update(frame)
-                    box, score = res.box, res.score
-            except (ValueError, IndexError) as exc:  # bad input from the client: a TraX error
-                server.quit(reason=str(exc))
-                return
-            server.status([(trax.Rectangle.create(*box), {"confidence": float(score)})])
+                server.quit(reason=reason)  # exactly once
+            except trax.TraxException:
+                pass  # the client has gone: nobody to tell
 
 
-def main() -> None:
-    config = os.environ.get("TOSD_TRACK_CONFIG", "fusion")
-    args = sys.argv[1:]
-    if len(args) == 2 and args[0] == "--config":
-        config = args[1]
-    serve(config)
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m tosd_track.integrations.trax [--config NAME] [--timeout S]``."""
+    ap = argparse.ArgumentParser(prog="python -m tosd_track.integrations.trax")
+    ap.add_argument("--config", default=os.environ.get("TOSD_TRACK_CONFIG", "fusion"))
+    ap.add_argument("--timeout", type=float, help=f"seconds to wait for the client ({TIMEOUT_ENV})")
+    args = ap.parse_args(argv)
+    try:
+        serve(args.config, timeout=args.timeout)
+    except TosdError as exc:
+        print(f"tosd-track: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
