@@ -7,7 +7,10 @@
 Nothing is dropped silently: a tracker folder missing sequences is scored on what it has, and
 the missing ones are named; a one-pass result one line shorter or longer than the ground truth
 is scored on the common frames (as pysot truncates), a larger difference leaves the sequence out;
-both are reported.
+both are reported. A result file that cannot be read (malformed, unreadable, or ambiguous:
+two files matching one sequence) leaves that sequence of that tracker out, with the reason, and
+the rest is scored. A folder holding no result files is not a tracker: it is skipped with a
+warning.
 """
 
 from __future__ import annotations
@@ -65,17 +68,58 @@ def fps_from_times(times: np.ndarray | None) -> float | None:
     return float(np.mean(1.0 / t)) if len(t) else None
 
 
+def _holds_results(folder: Path, kind: Literal["otb", "vot"]) -> bool:
+    """Whether ``folder`` has a result file of ``kind`` where the layout puts them."""
+    try:
+        if kind == "otb":
+            return any(
+                p.suffix == ".txt" and not p.name.startswith(".") and p.is_file()
+                for p in folder.iterdir()
+            )
+        base = folder / "baseline"
+        return base.is_dir() and any(
+            q.suffix in (".txt", ".bin") for p in base.iterdir() if p.is_dir() for q in p.iterdir()
+        )
+    except OSError:  # unreadable: it has no result we can score
+        return False
+
+
 def tracker_dirs(
-    results_dir: Path, trackers: Mapping[str, str] | None = None
+    results_dir: Path,
+    trackers: Mapping[str, str] | None = None,
+    kind: Literal["otb", "vot"] | None = None,
+    notes: list[str] | None = None,
 ) -> list[tuple[Path, str]]:
-    """(folder, display name) of each tracker folder; with ``trackers`` (folder -> name) only those."""
+    """(folder, display name) of each tracker folder; with ``trackers`` (folder -> name) only those.
+
+    Without ``trackers``, and given ``kind``, a sub-folder with no result file of that kind (an
+    empty folder, a symlink loop) is skipped with a warning (added to ``notes``); a results
+    folder with no tracker left is a :class:`ResultFormatError`.
+    """
     if not results_dir.is_dir():
         if trackers is not None:
             return []
         raise ResultFormatError(f"{results_dir}: results folder not found")
-    dirs = sorted(p for p in results_dir.iterdir() if p.is_dir() and not p.name.startswith("."))
+    entries = sorted(p for p in results_dir.iterdir() if not p.name.startswith("."))
+    dirs = [p for p in entries if p.is_dir()]
     if trackers is not None:
         return [(p, trackers[p.name]) for p in dirs if p.name in trackers]
+    if kind is not None:
+        layout = (
+            "<Tracker>/<Seq>.txt" if kind == "otb" else "<Tracker>/baseline/<seq>/<seq>_001.txt"
+        )
+        for p in entries:
+            if p.is_symlink() and not p.exists():
+                _note(notes, f"{p}: broken symbolic link or symlink loop; skipped", stacklevel=4)
+            elif p in dirs and not _holds_results(p, kind):
+                _note(
+                    notes, f"{p}: no result files ({layout}); not a tracker, skipped", stacklevel=4
+                )
+                dirs.remove(p)
+        if not dirs:
+            raise ResultFormatError(
+                f"{results_dir}: no tracker folder holds result files ({layout})"
+            )
     if not dirs:
         raise ResultFormatError(f"{results_dir}: no tracker folders (expected <Tracker>/<Seq>.txt)")
     return [(p, p.name) for p in dirs]
@@ -90,9 +134,28 @@ def _note_missing(res: ScoredSet, name: str, n_sequences: int) -> None:
         )
 
 
-def _note(out: list[str], text: str) -> None:
-    out.append(text)
-    warnings.warn(text, stacklevel=3)
+def _note(out: list[str] | None, text: str, stacklevel: int = 3) -> None:
+    if out is not None:
+        out.append(text)
+    warnings.warn(text, stacklevel=stacklevel)
+
+
+def _not_scored(res: ScoredSet, tracker: str, seq_name: str, why: str) -> None:
+    res.skipped.setdefault(tracker, {})[seq_name] = why
+    _note(res.warnings, f"{why}; sequence not scored", stacklevel=4)
+
+
+def _fps(res: ScoredSet, tracker: str, seq_name: str, times: Path | None) -> None:
+    """Record the speed from a times file; a bad one costs the speed, not the scores."""
+    if times is None:
+        return
+    try:
+        fps = fps_from_times(read_times(times))
+    except ResultFormatError as exc:
+        _note(res.warnings, f"{exc}; no speed for this sequence", stacklevel=4)
+        return
+    if fps is not None:
+        res.fps.setdefault(tracker, {})[seq_name] = fps
 
 
 def score_otb_results(
@@ -102,14 +165,18 @@ def score_otb_results(
     notes: list[str] = []
     res = ScoredSet("otb", {}, warnings=notes, convention="got10k", n_sequences=len(sequences))
     attrs = {s.name: s.attributes for s in sequences}
-    for tdir, name in tracker_dirs(Path(results_dir), trackers):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers, "otb", notes):
         preds, gts, names = [], [], []
         for seq in sequences:
-            path = find_result_file(tdir, seq.name)
-            if path is None:
-                res.missing.setdefault(name, []).append(seq.name)
+            try:
+                path = find_result_file(tdir, seq.name)
+                if path is None:
+                    res.missing.setdefault(name, []).append(seq.name)
+                    continue
+                boxes = read_otb_result(path)
+            except ResultFormatError as exc:
+                _not_scored(res, name, seq.name, str(exc))
                 continue
-            boxes = read_otb_result(path)
             gt = seq.boxes
             if len(boxes) != len(gt):
                 if abs(len(boxes) - len(gt)) > 1:
@@ -127,10 +194,12 @@ def score_otb_results(
             preds.append(boxes)
             gts.append(gt)
             names.append(seq.name)
-            times = find_result_file(tdir / "times", seq.name, suffix="_time.txt")
-            fps = fps_from_times(read_times(times)) if times else None
-            if fps is not None:
-                res.fps.setdefault(name, {})[seq.name] = fps
+            try:
+                times = find_result_file(tdir / "times", seq.name, suffix="_time.txt")
+            except ResultFormatError as exc:
+                _note(notes, f"{exc}; no speed for this sequence")
+                times = None
+            _fps(res, name, seq.name, times)
         _note_missing(res, name, len(sequences))
         if names:
             res.scores[name] = evaluate_ope(preds, gts, names, attrs)
@@ -147,26 +216,38 @@ def score_vot_results(
     """Supervised VOT scores of every tracker folder (or of ``trackers``: folder -> name)."""
     notes: list[str] = []
     res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
-    for tdir, name in tracker_dirs(Path(results_dir), trackers):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers, "vot", notes):
         runs, gts, sizes, names, paths = [], [], [], [], []
         for seq in sequences:
-            files = find_vot_results(tdir, seq.name)
+            try:
+                files = find_vot_results(tdir, seq.name)
+                seq_runs = [read_vot_result(p) for p in files]
+            except ResultFormatError as exc:
+                _not_scored(res, name, seq.name, str(exc))
+                continue
             if not files:
                 res.missing.setdefault(name, []).append(seq.name)
                 continue
-            if seq.size[0] <= 0 or seq.size[1] <= 0:
+            if seq.size[0] <= 0 or seq.size[1] <= 0:  # the dataset's fault: every tracker's
                 raise ResultFormatError(
                     f"sequence {seq.name}: image size unknown (VOT overlaps are bounded by it)"
                 )
-            runs.append([read_vot_result(p) for p in files])
+            n_gt = len(seq.regions)
+            wrong = [(p, len(t)) for p, t in zip(files, seq_runs, strict=True) if len(t) != n_gt]
+            if wrong and convention == "vot":
+                # checked here rather than left to evaluate_vot, so that a tracker with no
+                # sequence left is reported with the reasons instead of stopping all scoring
+                why = f"{wrong[0][1]} result lines for {n_gt} ground-truth frames"
+                res.skipped.setdefault(name, {})[seq.name] = why
+                _note(notes, f"{wrong[0][0]}: {why}; sequence not scored ({convention} convention)")
+                continue
+            runs.append(seq_runs)
             gts.append(seq.regions)
             sizes.append(seq.size)
             names.append(seq.name)
             paths.append(files[0])
             tfile = files[0].with_name(f"{files[0].stem}_time.value")
-            fps = fps_from_times(read_times(tfile)) if tfile.is_file() else None
-            if fps is not None:
-                res.fps.setdefault(name, {})[seq.name] = fps
+            _fps(res, name, seq.name, tfile if tfile.is_file() else None)
         _note_missing(res, name, len(sequences))
         if not names:
             continue

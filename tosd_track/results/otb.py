@@ -17,26 +17,62 @@ from numpy.typing import ArrayLike, NDArray
 from ..datasets.textio import parse_number_lines, read_lines
 from ..errors import ResultFormatError
 
-__all__ = ["find_result_file", "read_otb_result", "read_times", "write_otb_result"]
+__all__ = [
+    "find_result_file",
+    "find_result_folder",
+    "read_otb_result",
+    "read_times",
+    "write_otb_result",
+]
 
 
 def _key(name: str) -> str:
     return re.sub(r"[^0-9a-z]", "", name.lower())
 
 
-def find_result_file(folder: Path, seq_name: str, suffix: str = ".txt") -> Path | None:
-    """The result file for ``seq_name`` in ``folder``: exact name first, then a case- and
-    separator-insensitive match (``jogging_1.txt`` or ``human4-2.txt`` for ``Jogging-1``/``Human4-2``)."""
-    exact = folder / f"{seq_name}{suffix}"
-    if exact.is_file():
-        return exact
-    if not folder.is_dir():
-        return None
+def _matching(folder: Path, seq_name: str, suffix: str, want_dir: bool) -> list[Path]:
+    """Entries of ``folder`` named ``<seq_name><suffix>`` case- and separator-insensitively.
+
+    Hidden names are never results (macOS ``._Seq.txt``, our own ``.Seq.txt.<x>.tmp``).
+    """
     want = _key(seq_name)
-    for p in sorted(folder.iterdir()):
-        if p.name.endswith(suffix) and _key(p.name[: -len(suffix)]) == want and p.is_file():
-            return p
-    return None
+    try:
+        entries = sorted(folder.iterdir())
+    except OSError:  # not a folder, or unreadable: nothing matches
+        return []
+    return [
+        p
+        for p in entries
+        if not p.name.startswith(".")
+        and p.name.endswith(suffix)
+        and _key(p.name[: len(p.name) - len(suffix)]) == want
+        and (p.is_dir() if want_dir else p.is_file())
+    ]
+
+
+def _one(matches: list[Path], seq_name: str) -> Path | None:
+    if len(matches) > 1:
+        names = ", ".join(str(p) for p in matches[:-1]) + f" and {matches[-1]}"
+        raise ResultFormatError(
+            f"{names} {'both' if len(matches) == 2 else 'all'} match sequence {seq_name!r} "
+            "(names match case- and separator-insensitively): keep one"
+        )
+    return matches[0] if matches else None
+
+
+def find_result_file(folder: Path, seq_name: str, suffix: str = ".txt") -> Path | None:
+    """The result file for ``seq_name`` in ``folder``, matched case- and separator-insensitively
+    (``jogging_1.txt`` or ``human4-2.txt`` for ``Jogging-1``/``Human4-2``); None if there is none.
+
+    Two files that both match (``CROSSING.txt`` and ``crossing.txt``) are a
+    :class:`ResultFormatError` naming both: taking either would score one of them silently.
+    """
+    return _one(_matching(Path(folder), seq_name, suffix, want_dir=False), seq_name)
+
+
+def find_result_folder(folder: Path, seq_name: str) -> Path | None:
+    """The sub-folder of ``folder`` for ``seq_name``, matched as :func:`find_result_file` does."""
+    return _one(_matching(Path(folder), seq_name, "", want_dir=True), seq_name)
 
 
 def read_otb_result(path: str | Path) -> NDArray[np.float64]:

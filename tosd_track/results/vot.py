@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from ..datasets.textio import parse_number_lines
 from ..errors import ResultFormatError
 from ..metrics.vot import REGION, Trajectory
-from .otb import atomic_write_text, find_result_file
+from .otb import atomic_write_text, find_result_folder
 
 __all__ = ["read_vot_result", "vot_result_path", "write_vot_result"]
 
@@ -27,19 +27,31 @@ def vot_result_path(tracker_dir: str | Path, seq_name: str, repetition: int = 1)
 
 
 def find_vot_results(tracker_dir: Path, seq_name: str) -> list[Path]:
-    """All repetitions' result files of one sequence (case/separator-insensitive folder match)."""
-    base = Path(tracker_dir) / "baseline"
-    folder = base / seq_name
-    if not folder.is_dir() and base.is_dir():
-        match = find_result_file(base, seq_name, suffix="")
-        folder = match if match is not None else folder
-    if not folder.is_dir():
+    """All repetitions' result files of one sequence (case/separator-insensitive folder match).
+
+    Two folders matching the sequence, or a repetition both as ``.txt`` and ``.bin``, are a
+    :class:`ResultFormatError` naming both.
+    """
+    folder = find_result_folder(Path(tracker_dir) / "baseline", seq_name)
+    if folder is None:
         return []
-    return sorted(
+    files = sorted(
         p
         for p in folder.iterdir()
-        if p.suffix in (".txt", ".bin") and p.stem.rsplit("_", 1)[-1].isdigit()
+        if p.suffix in (".txt", ".bin")
+        and not p.name.startswith(".")
+        and p.stem.rsplit("_", 1)[-1].isdigit()
+        and p.is_file()
     )
+    by_run: dict[str, Path] = {}
+    for p in files:
+        other = by_run.setdefault(p.stem, p)
+        if other is not p:
+            raise ResultFormatError(
+                f"{other} and {p} are both run {p.stem.rsplit('_', 1)[-1]} of sequence "
+                f"{seq_name!r}: keep one"
+            )
+    return files
 
 
 def _read_binary(path: Path) -> Trajectory:
@@ -66,6 +78,10 @@ def _read_binary(path: Path) -> Trajectory:
             elif kind == 2:
                 (n,) = struct.unpack_from("<H", data, off)
                 off += 2
+                if n < 3:
+                    raise ResultFormatError(
+                        f"{path}: frame {i + 1}: a polygon needs 3 points or more, got {n}"
+                    )
                 rows.append(np.array(struct.unpack_from(f"<{2 * n}f", data, off), dtype=np.float64))
                 off += 8 * n
             else:
