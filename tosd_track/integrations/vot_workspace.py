@@ -130,7 +130,7 @@ def _read_manifest(ws: Path) -> _Entries:
     for line in lines[1:]:
         kind, _, rel = line.partition(" ")
         p = Path(rel)
-        if kind not in ("f", "l", "d") or not rel or p.is_absolute() or ".." in p.parts:
+        if kind not in ("f", "l", "d") or not p.parts or p.is_absolute() or ".." in p.parts:
             raise DatasetError(f"{path}: malformed entry {line!r}; refusing to use it")
         # a folder swapped for a link would lead the removal out of the workspace
         if not (ws / p).parent.resolve().is_relative_to(ws):
