@@ -1,0 +1,256 @@
+"""Fuzzing the readers: any input gives a result or a :class:`TosdError`, never another exception
+(issue 16). Examples are drawn deterministically (the suite's hypothesis profile)."""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import tempfile
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tosd_track.benchmark import BenchConfig
+from tosd_track.config import TrackerConfig, load_config
+from tosd_track.datasets import load_otb_sequence, load_pysot_json, load_vot_sequence
+from tosd_track.errors import TosdError
+from tosd_track.results import read_otb_result, read_vot_result
+from tosd_track.results.otb import read_times
+
+from .conftest import write_images
+
+FUZZ = settings(max_examples=150, suppress_health_check=[HealthCheck.too_slow])
+
+# pieces of the numeric text files of the field, and the ways they go wrong
+TOKENS = [*"0123456789", ",", "\t", " ", "\n", "\r\n", "-", ".", "e", "nan", "inf", "\ufeff", "+"]
+numeric_text = st.lists(st.sampled_from(TOKENS), max_size=80).map("".join)
+region_line = st.lists(
+    st.one_of(
+        st.integers(-1000, 1000).map(str),
+        st.floats(allow_nan=True, allow_infinity=True).map(str),
+        st.sampled_from(["nan", "", "x", "1e999"]),
+    ),
+    max_size=10,
+).map(lambda vs: ",".join(vs))
+lines_text = st.lists(region_line, max_size=6).map(lambda ls: "\n".join(ls))
+any_text = st.one_of(numeric_text, lines_text, st.text(max_size=60))
+
+
+def _accepts(fn: Callable[[], Any]) -> None:
+    """``fn()`` returns or raises a TosdError; the error is one line."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            fn()
+        except TosdError as exc:
+            assert "\n" not in str(exc), repr(str(exc))
+
+
+@pytest.fixture(scope="module")
+def work() -> Iterator[Path]:
+    # hypothesis replays a test many times in one function call: one folder per module
+    with tempfile.TemporaryDirectory() as d:
+        root = Path(d)
+        write_images(root / "otb" / "Seq" / "img", range(1, 4))
+        write_images(root / "vot" / "seq" / "color", range(1, 4), digits=8)
+        yield root
+
+
+def _write(path: Path, data: str | bytes) -> Path:
+    if isinstance(data, bytes):
+        path.write_bytes(data)
+    else:
+        path.write_text(data, encoding="utf-8", newline="")
+    return path
+
+
+@FUZZ
+@given(data=st.one_of(any_text, st.binary(max_size=120)))
+def test_otb_ground_truth(work: Path, data: str | bytes) -> None:
+    _write(work / "otb" / "Seq" / "groundtruth_rect.txt", data)
+    _accepts(lambda: load_otb_sequence(work / "otb" / "Seq"))
+
+
+@FUZZ
+@given(data=st.one_of(any_text, st.binary(max_size=120)))
+def test_vot_ground_truth(work: Path, data: str | bytes) -> None:
+    _write(work / "vot" / "seq" / "groundtruth.txt", data)
+    _accepts(lambda: load_vot_sequence(work / "vot" / "seq"))
+
+
+@FUZZ
+@given(data=st.one_of(any_text, st.binary(max_size=120)))
+def test_otb_result_and_times(work: Path, data: str | bytes) -> None:
+    path = _write(work / "r.txt", data)
+    _accepts(lambda: read_otb_result(path))
+    _accepts(lambda: read_times(path))
+
+
+@FUZZ
+@given(data=st.one_of(any_text, st.binary(max_size=120)))
+def test_vot_result_text(work: Path, data: str | bytes) -> None:
+    path = _write(work / "seq_001.txt", data)
+    _accepts(lambda: read_vot_result(path))
+
+
+frame = st.one_of(
+    st.tuples(st.just(0), st.integers(0, 2**32 - 1)).map(lambda t: struct.pack("<BI", *t)),
+    st.lists(st.floats(width=32), min_size=4, max_size=4).map(lambda v: struct.pack("<B4f", 1, *v)),
+    st.lists(st.floats(width=32), max_size=12).map(
+        lambda v: struct.pack(f"<BH{len(v)}f", 2, len(v) // 2, *v)
+    ),
+    st.binary(max_size=6),
+)
+trajectory = st.tuples(st.integers(-5, 5), st.integers(0, 20), st.lists(frame, max_size=8)).map(
+    lambda t: struct.pack("<hI", t[0], t[1]) + b"".join(t[2])
+)
+
+
+@FUZZ
+@given(data=st.one_of(trajectory, st.binary(max_size=120)))
+def test_vot_result_binary(work: Path, data: bytes) -> None:
+    path = _write(work / "seq_001.bin", data)
+    _accepts(lambda: read_vot_result(path))
+
+
+json_value = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+    lambda inner: (
+        st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=8), inner, max_size=5)
+    ),
+    max_leaves=20,
+)
+numbers = st.lists(st.one_of(st.integers(-10, 1000), st.floats()), max_size=9)
+entry = st.fixed_dictionaries(
+    {},
+    optional={
+        "video_dir": st.one_of(st.text(max_size=5), json_value),
+        "init_rect": st.one_of(numbers, json_value),
+        "img_names": st.one_of(st.lists(st.text(max_size=5), max_size=4), json_value),
+        "gt_rect": st.one_of(st.lists(numbers, max_size=4), json_value),
+        "attr": st.one_of(st.lists(st.text(max_size=5), max_size=3), json_value),
+        "width": st.one_of(st.integers(-5, 2000), json_value),
+        "height": st.one_of(st.integers(-5, 2000), json_value),
+        "occlusion": st.one_of(st.lists(st.integers(-1, 2), max_size=4), json_value),
+        "other": json_value,
+    },
+)
+VALID = {
+    "video_dir": "S",
+    "init_rect": [1, 2, 3, 4],
+    "img_names": ["a", "b"],
+    "gt_rect": [[1, 2, 3, 4], [1, 2, 3, 4]],
+    "attr": ["IV"],
+    "width": 10,
+    "height": 10,
+    "occlusion": [0, 1],
+}
+# a valid entry with one field replaced: reaches the checks behind the structural ones
+one_field_wrong = st.builds(
+    lambda key, value: {**VALID, key: value},
+    st.sampled_from([*VALID, "camera_motion"]),
+    st.one_of(json_value, numbers, st.lists(numbers, min_size=2, max_size=2)),
+)
+dataset = st.dictionaries(
+    st.text(max_size=6), st.one_of(one_field_wrong, entry, json_value), max_size=3
+)
+
+
+@FUZZ
+@given(data=st.one_of(dataset, json_value))
+def test_pysot_json_structures(work: Path, data: Any) -> None:
+    path = _write(work / "d.json", json.dumps(data))
+    _accepts(lambda: load_pysot_json(path))
+
+
+@FUZZ
+@given(data=st.one_of(any_text, st.binary(max_size=120)))
+def test_pysot_json_bytes(work: Path, data: str | bytes) -> None:
+    path = _write(work / "d.json", data)
+    _accepts(lambda: load_pysot_json(path))
+
+
+def _toml_value(v: Any) -> str:
+    """A TOML literal of a scalar or a list (inline)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return (
+            "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        )
+    if isinstance(v, int | str):
+        return json.dumps(v)
+    return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+
+
+toml_scalar = st.one_of(
+    st.booleans(), st.integers(-(2**63), 2**63 - 1), st.floats(), st.text(max_size=8)
+)
+toml_value = st.one_of(toml_scalar, st.lists(toml_scalar, max_size=4))
+
+
+def _toml(keys: list[str]) -> st.SearchStrategy[str]:
+    mapping = st.dictionaries(st.sampled_from([*keys, "unknown_key"]), toml_value, max_size=4)
+    return mapping.map(lambda m: "".join(f"{k} = {_toml_value(v)}\n" for k, v in m.items()))
+
+
+TRACKER_KEYS = [f for f in TrackerConfig.__dataclass_fields__]
+BENCH_KEYS = [f for f in BenchConfig.__dataclass_fields__ if f not in ("kind", "data")]
+
+
+@FUZZ
+@given(text=st.one_of(_toml(TRACKER_KEYS), any_text, st.binary(max_size=80)))
+def test_tracker_toml(work: Path, text: str | bytes) -> None:
+    path = _write(work / "t.toml", text)
+    _accepts(lambda: load_config(path))
+
+
+@FUZZ
+@given(text=st.one_of(_toml(BENCH_KEYS), any_text), kind=st.sampled_from(["otb", "vot", 3]))
+def test_bench_toml(work: Path, text: str | bytes, kind: Any) -> None:
+    head = f"kind = {_toml_value(kind)}\ndata = {json.dumps(str(work))}\n"
+    path = _write(work / "b.toml", head + text if isinstance(text, str) else text)
+    _accepts(lambda: BenchConfig.from_toml(path))
+
+
+# -- a loose time bound: one call on a 1 MB input -----------------------------------------------
+
+MB = 1 << 20
+
+
+def _megabyte(line: str) -> str:
+    return line * (MB // len(line))
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "read"),
+    [
+        ("otb result", _megabyte("1.5,2,3,4\n"), read_otb_result),
+        ("otb result, one bad line at the end", _megabyte("1.5,2,3,4\n") + "x\n", read_otb_result),
+        ("times", _megabyte("0.0123\n"), read_times),
+        ("vot result", _megabyte("1,2,3,4,5,6,7,8\n"), read_vot_result),
+        ("garbage", _megabyte("nan,-e\t1,,inf\n"), read_otb_result),
+        ("one long line", "1," * (MB // 2), read_otb_result),
+        (
+            "json",
+            json.dumps({"S": {"img_names": ["a"] * 40000, "gt_rect": [[1, 2, 3, 4]] * 40000}}),
+            load_pysot_json,
+        ),
+        ("nested json", "[" * (MB // 2) + "]" * (MB // 2), load_pysot_json),
+    ],
+)
+def test_one_megabyte_in_under_two_seconds(
+    work: Path, name: str, text: str, read: Callable[[Path], Any]
+) -> None:
+    path = _write(work / f"big_{read.__name__}.txt", text)
+    assert path.stat().st_size >= MB // 2
+    start = time.perf_counter()
+    _accepts(lambda: read(path))
+    assert time.perf_counter() - start < 2.0, name
