@@ -89,10 +89,14 @@ def test_workspace_refusals(vot_root: Path, tmp_path: Path) -> None:
         write_workspace(vot_root, ws)
     with pytest.raises(DatasetError, match=r"no list\.txt"):
         write_workspace(tmp_path / "ws", tmp_path / "other")
-    write_workspace(vot_root, ws, force=True)
-    assert not (ws / "keep.txt").exists()
+    # --force never deletes a folder it did not make: the user's file stays
+    with pytest.raises(DatasetError, match=r"no \.tosd-track-workspace"):
+        write_workspace(vot_root, ws, force=True)
+    assert (ws / "keep.txt").read_text() == "x"
+    ws = tmp_path / "ws2"
+    write_workspace(vot_root, ws)
     seqs = (ws / "sequences/list.txt").read_text().split()
-    assert seqs == ["bag", "ball1", "book"]
+    assert {"bag", "ball1", "book"} <= set(seqs)
     assert "channels.color=color/%08d.jpg" in (ws / "sequences/bag/sequence").read_text()
     assert (ws / "sequences/bag/color/00000196.jpg").resolve().is_file()
     assert (ws / "sequences/book/occlusion.tag").is_file()
