@@ -234,21 +234,41 @@ def test_fusion_is_weighted_cosine() -> None:
 
 
 def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
-    frames, gt = _scene(3)
-    t = Tracker(TrackerConfig(w_shape=0.4, w_color=0.6, cue_reliability=0.02))
-    t.init(frames[0], tuple(gt[0]))
+    from tosd_track.tracking.cues import CueFusion
+
+    d = np.ones(4) / 2
+    cues = CueFusion((d, d, d), 0.4, 0.6, reliability=0.02, reliability_lr=0.1, template_lr=0.1)
     wins = np.array([[10, 10, 20, 20], [60, 10, 20, 20], [12, 10, 20, 20]], float)
     # rows: shape, colour; columns: the target, a distractor far away, a near duplicate
     sims = np.array([[0.6, 0.9, 0.95], [0.9, 0.5, 0.2]])
-    neutral = t._fused_similarity(None, sims)  # type: ignore[arg-type]
-    assert np.allclose(neutral, (0.4 * sims[0] + 0.6 * sims[1]) / 1.0)
+    neutral = cues.weigh(sims)
+    assert neutral is not None and np.allclose(neutral, (0.4 * sims[0] + 0.6 * sims[1]) / 1.0)
     for _ in range(5):
-        t._update_reliability(wins, 0, sims)
+        cues.learn_reliability(wins, 0, sims)
     # the near duplicate (IoU >= 0.3 with the target) is not a distractor: margins 0.9-0.6, 0.9-0.5
-    assert t._reliability[0] < 0 < t._reliability[1]
-    trusted = t._fused_similarity(None, sims)  # type: ignore[arg-type]
-    assert trusted[0] - trusted[1] > neutral[0] - neutral[1] + 0.1
+    assert cues.reliability[0] < 0 < cues.reliability[1]
+    trusted = cues.weigh(sims)
+    assert trusted is not None and trusted[0] - trusted[1] > neutral[0] - neutral[1] + 0.1
     assert np.isclose(trusted[0], 0.9, atol=0.01)  # colour alone decides
+    # unweighted (learned descriptors, or cue_reliability = 0): the fused descriptor decides
+    fixed = CueFusion((d, d, d), 0.4, 0.6, 0.0, 0.1, 0.1)
+    assert fixed.weigh(sims) is None
+
+
+def test_lost_flag_hysteresis() -> None:
+    from tosd_track.tracking.state import TargetState
+
+    s = TargetState(lost_threshold=0.45, update_threshold=0.55)
+    # tracked: lost below 0.45; once lost, found again only at 0.55 (a match to learn from)
+    assert [s.judge(c) for c in (0.5, 0.44, 0.5, 0.54, 0.56, 0.46)] == [
+        False,
+        True,
+        True,
+        True,
+        False,
+        False,
+    ]
+    assert s.n_lost == 0 and s.learns(0.55) and not s.learns(0.54)
 
 
 def test_largest_allowed_box_is_bounded_by_the_frame() -> None:
