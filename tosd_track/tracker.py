@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
+from .descriptors.objects import ObjectDescriptors
 from .errors import TrackerStateError
 from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter
@@ -214,7 +215,7 @@ class Tracker:
         idx: NDArray[np.intp],
         wins: NDArray[np.float64],
         best: int,
-        desc: tuple[NDArray[np.float64], ...],
+        desc: ObjectDescriptors,
         score: NDArray[np.float64],
         cue_sims: NDArray[np.float64],
     ) -> None:

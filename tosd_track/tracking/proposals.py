@@ -41,7 +41,7 @@ def motion_prior(shape: tuple[int, ...], sigma: float) -> NDArray[np.float64]:
     return np.exp(-(((xs - (wc - 1) / 2) ** 2 + (ys - (hc - 1) / 2) ** 2) / (2 * sigma**2)))
 
 
-def peaks(score: NDArray[np.float32], tw: int, th: int, n: int) -> list[tuple[int, int]]:
+def peaks(score: NDArray[np.floating], tw: int, th: int, n: int) -> list[tuple[int, int]]:
     """Up to ``n`` local maxima ``(x, y)`` of ``score``, strongest first, at least half a target
     apart and above 0.3 of the best; the centre when the map is flat."""
     k = max(3, (min(tw, th) // 2) | 1)
