@@ -8,7 +8,6 @@ downloaded.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +17,7 @@ from numpy.typing import NDArray
 
 from .annotate import VideoWriter, draw_result
 from .metrics.ope import score_sequence
-from .track import track_frames
+from .runner import OnePassSchedule, run_frames
 from .tracker import Tracker
 
 __all__ = ["DemoOutput", "demo", "demo_sequence"]
@@ -70,12 +69,13 @@ def demo(out: str | Path = "out/demo", config: str = "fusion") -> DemoOutput:
     writer = VideoWriter(Path(out) / "demo.mp4", 30.0)
     boxes, lost = [], 0
     try:
-        first = tuple(float(v) for v in gt[0])
-        stream: Iterator = track_frames(frames, first, tracker)  # type: ignore[arg-type]
-        for i, (frame, res, _) in enumerate(stream):
+        x, y, w, h = (float(v) for v in gt[0])
+        first = (x, y, w, h)
+        for step in run_frames(tracker, frames, OnePassSchedule(first)):
+            res = step.result
             boxes.append(first if res is None else res.box)
             lost += bool(res is not None and res.lost)
-            writer.write(draw_result(frame, res, i, first))  # type: ignore[arg-type]
+            writer.write(draw_result(step.frame, res, step.index, first))
     finally:
         writer.close()
     score = score_sequence(np.array(boxes), gt)

@@ -8,6 +8,10 @@
 
 Any object with ``init(frame, box)`` and ``update(frame) -> result with .box`` can be run.
 Frames are decoded one at a time; the returned times are seconds per frame (init included).
+
+Every run, ``tosd-track track`` included, goes through one loop, :func:`run_frames`; a
+protocol is a :class:`Schedule` saying on which frame the tracker is (re)initialised and when
+its output ends tracking.
 """
 
 from __future__ import annotations
@@ -15,8 +19,9 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections.abc import Generator
+from collections.abc import Generator, Iterable, Iterator
 from contextlib import closing
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -27,7 +32,20 @@ from .metrics.raster import raster_overlap
 from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
 from .regions import polygons_to_boxes_area
 
-__all__ = ["SRE_PERTURBATIONS", "SingleTracker", "run_ope", "run_supervised", "sre_init_boxes"]
+__all__ = [
+    "SRE_PERTURBATIONS",
+    "OnePassSchedule",
+    "Schedule",
+    "SingleTracker",
+    "Step",
+    "SupervisedSchedule",
+    "run_frames",
+    "run_ope",
+    "run_supervised",
+    "sre_init_boxes",
+]
+
+Box = tuple[float, float, float, float]
 
 
 class SingleTracker(Protocol):
@@ -84,10 +102,106 @@ def prefetch_frames(seq: Sequence, depth: int = 4) -> Generator[NDArray[np.uint8
         thread.join()
 
 
+class Schedule(Protocol):
+    """A protocol's rules for one run: when to (re)initialise, when a result ends tracking."""
+
+    def init_box(self, index: int) -> Box | None:
+        """The box to initialise on frame ``index`` (while not tracking), or None to wait."""
+        ...
+
+    def observe(self, index: int, result: Any) -> bool:
+        """Take the tracker's result on frame ``index``; False ends tracking (a failure)."""
+        ...
+
+
+@dataclass(frozen=True)
+class Step:
+    """One frame of a run: the tracker's result (None on an initialisation frame or a frame
+    it did not track), whether it was initialised there, and the seconds that took."""
+
+    index: int
+    frame: NDArray[np.uint8]
+    result: Any | None
+    initialised: bool
+    seconds: float
+
+
+def run_frames(
+    tracker: SingleTracker, frames: Iterable[NDArray[np.uint8]], schedule: Schedule
+) -> Iterator[Step]:
+    """The one tracker loop: every frame, initialise or update as ``schedule`` says."""
+    tracking = False
+    for i, frame in enumerate(frames):
+        t0 = time.perf_counter()
+        result, initialised = None, False
+        if not tracking:
+            box = schedule.init_box(i)
+            if box is not None:
+                tracker.init(frame, box)
+                tracking = initialised = True
+        else:
+            result = tracker.update(frame)
+            tracking = schedule.observe(i, result)
+        yield Step(i, frame, result, initialised, time.perf_counter() - t0)
+
+
+class OnePassSchedule:
+    """One-pass evaluation: initialise on frame 0 with ``box``, then track to the end."""
+
+    def __init__(self, box: Box) -> None:
+        self.box = box
+
+    def init_box(self, index: int) -> Box | None:
+        return self.box if index == 0 else None
+
+    def observe(self, index: int, result: Any) -> bool:
+        return True
+
+
+class SupervisedSchedule:
+    """VOT's supervised protocol: a frame with zero overlap (the toolkit's own pixel overlap;
+    NaN, an unknown truth, is no failure) is a failure; the tracker is re-initialised ``skip``
+    frames later, or on the first frame after that with a known ground truth. The codes and
+    regions of the run build up in :attr:`trajectory`."""
+
+    def __init__(self, seq: Sequence, skip: int = 5) -> None:
+        self.seq, self.skip = seq, skip
+        n = len(seq)
+        self.trajectory = Trajectory(np.full(n, UNKNOWN, dtype=np.int8), np.full((n, 4), np.nan))
+        self._next_init = 0
+
+    def init_box(self, index: int) -> Box | None:
+        if index < self._next_init:
+            return None
+        box = _init_box(self.seq, index)
+        if box is not None:
+            self.trajectory.codes[index] = INIT
+        return box
+
+    def observe(self, index: int, result: Any) -> bool:
+        box = result.box
+        gt = self.seq.regions[index : index + 1]
+        if raster_overlap(np.array([box]), gt, self.seq.size, "vot")[0] == 0:
+            self.trajectory.codes[index] = FAILURE
+            self._next_init = index + self.skip
+            return False
+        self.trajectory.codes[index] = REGION
+        self.trajectory.regions[index] = box
+        return True
+
+
+def _run_sequence(
+    tracker: SingleTracker, seq: Sequence, schedule: Schedule
+) -> Generator[Step, None, None]:
+    # closed at once on an error, so that the decoding thread stops with the run
+    with closing(prefetch_frames(seq)) as frames:
+        yield from run_frames(tracker, frames, schedule)
+
+
 def run_ope(
     tracker: SingleTracker,
     seq: Sequence,
-    init_box: tuple[float, float, float, float] | None = None,
+    init_box: Box | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One-pass run: boxes ``(N, 4)`` and per-frame times ``(N,)`` in seconds.
 
@@ -98,15 +212,10 @@ def run_ope(
     assert box is not None
     boxes = np.zeros((len(seq), 4))
     times = np.zeros(len(seq))
-    with closing(prefetch_frames(seq)) as frames:
-        for i, frame in enumerate(frames):
-            t0 = time.perf_counter()
-            if i == 0:
-                tracker.init(frame, box)
-                boxes[0] = box
-            else:
-                boxes[i] = tracker.update(frame).box
-            times[i] = time.perf_counter() - t0
+    with closing(_run_sequence(tracker, seq, OnePassSchedule(box))) as steps:
+        for step in steps:
+            boxes[step.index] = box if step.result is None else step.result.box
+            times[step.index] = step.seconds
     return boxes, times
 
 
@@ -155,32 +264,9 @@ def run_supervised(
     tracker: SingleTracker, seq: Sequence, skip: int = 5
 ) -> tuple[Trajectory, NDArray[np.float64]]:
     """Supervised run with re-initialisation ``skip`` frames after each failure."""
-    n = len(seq)
-    codes = np.full(n, UNKNOWN, dtype=np.int8)
-    regions = np.full((n, 4), np.nan)
-    times = np.zeros(n)
-    gt = seq.regions
-    next_init = 0
-    tracking = False
-    with closing(prefetch_frames(seq)) as frames:
-        for i, frame in enumerate(frames):
-            t0 = time.perf_counter()
-            if not tracking and i >= next_init:
-                box = _init_box(seq, i)
-                if box is not None:  # an unknown ground-truth frame cannot initialise: try the next
-                    tracker.init(frame, box)
-                    codes[i] = INIT
-                    tracking = True
-            elif tracking:
-                box = tracker.update(frame).box
-                # the VOT toolkit's own (pixel) overlap decides; NaN (unknown truth) is no failure
-                ov = raster_overlap(np.array([box]), gt[i : i + 1], seq.size, "vot")[0]
-                if ov == 0:
-                    codes[i] = FAILURE
-                    tracking = False
-                    next_init = i + skip
-                else:
-                    codes[i] = REGION
-                    regions[i] = box
-            times[i] = time.perf_counter() - t0
-    return Trajectory(codes, regions), times
+    schedule = SupervisedSchedule(seq, skip)
+    times = np.zeros(len(seq))
+    with closing(_run_sequence(tracker, seq, schedule)) as steps:
+        for step in steps:
+            times[step.index] = step.seconds
+    return schedule.trajectory, times

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
-import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,9 +18,10 @@ from .datasets import load_otb_sequence, load_vot_sequence, open_frames
 from .errors import BoxError, FrameError
 from .outputs import StagedFiles, output_folder
 from .progress import Progress
-from .tracker import Tracker, TrackResult
+from .runner import OnePassSchedule, run_frames
+from .tracker import Tracker
 
-__all__ = ["TrackOutput", "parse_box", "track", "track_frames"]
+__all__ = ["TrackOutput", "parse_box", "track"]
 
 Box = tuple[float, float, float, float]
 
@@ -50,20 +50,6 @@ class TrackOutput:
     frames: int
     lost_frames: int
     fps: float
-
-
-def track_frames(
-    frames: Iterable[NDArray[np.uint8]], box: Box, tracker: Tracker
-) -> Iterator[tuple[NDArray[np.uint8], TrackResult | None, float]]:
-    """Run ``tracker`` over ``frames``: yields (frame, result or None for the first, seconds)."""
-    for i, frame in enumerate(frames):
-        t0 = time.perf_counter()
-        if i == 0:
-            tracker.init(frame, box)
-            yield frame, None, time.perf_counter() - t0
-        else:
-            res = tracker.update(frame)
-            yield frame, res, time.perf_counter() - t0
 
 
 def _source(path: Path) -> tuple[Iterable[NDArray[np.uint8]], Box | None, float, str]:
@@ -113,8 +99,9 @@ def track(
             ):
                 rows = csv.writer(f)
                 rows.writerow(["frame", "x", "y", "w", "h", "score", "lost"])
-                for i, (frame, res, dt) in enumerate(track_frames(frames, box, tracker)):
-                    spent += dt
+                for step in run_frames(tracker, frames, OnePassSchedule(box)):
+                    i, frame, res = step.index, step.frame, step.result
+                    spent += step.seconds
                     b, score, is_lost = (
                         (box, 1.0, False) if res is None else (res.box, res.score, res.lost)
                     )
