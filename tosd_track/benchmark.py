@@ -22,20 +22,18 @@ from collections.abc import Iterator
 from collections.abc import Sequence as Seq
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
 from .config import tomllib
 from .datasets import Sequence, select_sequences
-from .errors import ConfigError, TosdError
-from .evaluate import load_dataset
+from .errors import ConfigError
 from .metrics.vot import Convention
 from .outputs import output_folder
 from .pool import WorkerDied, WorkerPool
+from .protocols import EvalProtocol, Kind, protocol_for
 from .registry import validate_tracker_name
 from .report import build_report, write_report
-from .results.otb import atomic_write_text, read_otb_result, read_times, write_otb_result
-from .results.vot import read_vot_result, vot_result_path, write_vot_result
-from .scoring import ScoredSet, score_otb_results, score_vot_results
+from .results.otb import atomic_write_text
 from .threads import single_thread
 
 __all__ = [
@@ -47,8 +45,6 @@ __all__ = [
     "run_benchmark",
     "tracker_folder",
 ]
-
-Kind = Literal["otb", "vot"]
 
 
 @dataclass(frozen=True)
@@ -87,8 +83,7 @@ class BenchConfig:
     compare: Path | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in ("otb", "vot"):
-            raise ConfigError(f"benchmark kind must be 'otb' or 'vot', got {self.kind!r}")
+        protocol_for(self.kind)  # a known kind
         if not self.trackers:
             raise ConfigError("no trackers to run")
         for t in self.trackers:
@@ -101,6 +96,17 @@ class BenchConfig:
             raise ConfigError(
                 f"interval must be [low, high] with 0 <= low < high, got {list(self.interval)}"
             )
+
+    @property
+    def protocol(self) -> EvalProtocol:
+        """The protocol this benchmark runs, with its options."""
+        return protocol_for(
+            self.kind,
+            convention=self.convention,
+            interval=self.interval,
+            skip=self.skip,
+            repetitions=self.repetitions,
+        )
 
     @classmethod
     def from_toml(cls, path: str | Path | None, **overrides: Any) -> BenchConfig:
@@ -152,12 +158,17 @@ def tracker_folder(name: str) -> str:
 
 @dataclass(frozen=True)
 class Task:
+    """One run: a tracker on a sequence under a protocol, its results under ``out``."""
+
     tracker: str
     sequence: Sequence
-    kind: Kind
+    protocol: EvalProtocol
     out: Path
     repetition: int = 1
-    skip: int = 5
+
+    @property
+    def tracker_dir(self) -> Path:
+        return self.out / "results" / tracker_folder(self.tracker)
 
 
 @dataclass(frozen=True)
@@ -177,13 +188,6 @@ class Executor(Protocol):
     def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]: ...
 
 
-def _result_path(task: Task) -> Path:
-    folder = task.out / "results" / tracker_folder(task.tracker)
-    if task.kind == "otb":
-        return folder / f"{task.sequence.name}.txt"
-    return vot_result_path(folder, task.sequence.name, task.repetition)
-
-
 def _log_path(task: Task) -> Path:
     return task.out / "logs" / tracker_folder(task.tracker) / f"{task.sequence.name}.log"
 
@@ -200,51 +204,25 @@ def _failed(task: Task, message: str, details: str) -> TaskResult:
     return TaskResult(task.tracker, task.sequence.name, False, message)
 
 
-def _is_finished(task: Task) -> bool:
-    """Whether the task's result file is complete: a frame count that fits the sequence.
-
-    Results are written atomically, so an incomplete file was damaged or cut short by
-    something else (a full disk, a copy); it is redone, not trusted.
-    """
-    path = _result_path(task)
-    if not path.is_file():
-        return False
-    try:
-        if task.kind == "otb":
-            n = len(read_otb_result(path))
-            times = read_times(path.parent / "times" / f"{task.sequence.name}_time.txt")
-            return n == len(task.sequence) and (times is None or len(times) == n)
-        return len(read_vot_result(path).codes) == len(task.sequence)
-    except (TosdError, OSError):
-        return False
-
-
 def run_task(task: Task) -> TaskResult:
     """Run one tracker on one sequence and write its results; never raises for tracker errors."""
     from .registry import make_tracker
-    from .runner import run_ope, run_supervised
 
     t0 = time.perf_counter()
-    folder = task.out / "results" / tracker_folder(task.tracker)
-    log = _log_path(task)
     try:
-        tracker = make_tracker(task.tracker)
-        if task.kind == "otb":
-            boxes, times = run_ope(tracker, task.sequence)
-            write_otb_result(folder, task.sequence.name, boxes, times)
-        else:
-            traj, times = run_supervised(tracker, task.sequence, skip=task.skip)
-            write_vot_result(folder, task.sequence.name, traj, times, task.repetition)
+        run = task.protocol.run(
+            make_tracker(task.tracker), task.sequence, task.tracker_dir, task.repetition
+        )
     except Exception as exc:  # a tracker's failure on one sequence must not stop the run
         return _failed(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())
     with contextlib.suppress(OSError):
-        log.unlink(missing_ok=True)
+        _log_path(task).unlink(missing_ok=True)
     return TaskResult(
         task.tracker,
         task.sequence.name,
         True,
-        frames=len(times),
-        tracker_seconds=float(times.sum()),
+        frames=run.frames,
+        tracker_seconds=run.seconds,
         wall_seconds=time.perf_counter() - t0,
     )
 
@@ -316,14 +294,13 @@ def run_benchmark(
 ) -> dict[str, Any]:
     """Run the benchmark, write ``<out>/report.json`` (and tables, plots); return the report."""
     say = log or (lambda m: print(m, file=sys.stderr))
-    sequences = load_dataset(cfg.kind, cfg.data, cfg.gt)
-    sequences = select_sequences(sequences, cfg.sequences)
-    reps = cfg.repetitions if cfg.kind == "vot" else 1
+    protocol = cfg.protocol
+    sequences = select_sequences(protocol.load(cfg.data, cfg.gt), cfg.sequences)
     tasks = [
-        Task(t, s, cfg.kind, cfg.out, r, cfg.skip)
+        Task(t, s, protocol, cfg.out, r)
         for t in cfg.trackers
         for s in sequences
-        for r in range(1, reps + 1)
+        for r in range(1, protocol.repetitions + 1)
     ]
     with output_folder(cfg.out):
         return _run_locked(cfg, sequences, tasks, executor, say)
@@ -338,7 +315,11 @@ def _run_locked(
 ) -> dict[str, Any]:
     # longest sequences first, so that no worker is left alone with a long one at the end
     todo = sorted(
-        (t for t in tasks if cfg.force or not _is_finished(t)),
+        (
+            t
+            for t in tasks
+            if cfg.force or not t.protocol.is_finished(t.tracker_dir, t.sequence, t.repetition)
+        ),
         key=lambda t: -len(t.sequence),
     )
     if len(todo) < len(tasks):
@@ -375,33 +356,26 @@ def _run_locked(
     return _report(cfg, sequences, failed)
 
 
-def _score(
-    cfg: BenchConfig, results: Path, sequences: list[Sequence], folders: dict[str, str] | None
-) -> ScoredSet:
-    if cfg.kind == "otb":
-        return score_otb_results(results, sequences, folders)
-    return score_vot_results(results, sequences, cfg.convention, cfg.interval, folders)
-
-
 def _report(
     cfg: BenchConfig, sequences: list[Sequence], failed: dict[str, dict[str, str]]
 ) -> dict[str, Any]:
     import warnings
 
+    protocol = cfg.protocol
     folders = {tracker_folder(t): t for t in cfg.trackers}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        scored = _score(cfg, cfg.out / "results", sequences, folders)
+        scored = protocol.score(cfg.out / "results", sequences, folders)
         if cfg.compare is not None:
-            extra = _score(cfg, cfg.compare, sequences, None)
+            extra = protocol.score(cfg.compare, sequences, None)
             have = [set(scored.scores[n].sequences) for n in scored.scores]
             have += [set(extra.scores[n].sequences) for n in extra.scores]
             common = set.intersection(*have) if have else set()
             subset = [s for s in sequences if s.name in common]
             if not subset:
                 raise ConfigError(f"{cfg.compare}: no sequence in common with the run")
-            scored = _score(cfg, cfg.out / "results", subset, folders)
-            extra = _score(cfg, cfg.compare, subset, None)
+            scored = protocol.score(cfg.out / "results", subset, folders)
+            extra = protocol.score(cfg.compare, subset, None)
             for n in extra.scores:
                 key = n if n not in scored.scores else f"{n} (published)"
                 scored.scores[key] = extra.scores[n]
@@ -410,16 +384,6 @@ def _report(
                 f"compared with {cfg.compare}: every row restricted to the {len(subset)} sequences all rows have"
             )
     name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
-    report = build_report(scored, name)
-    for t, seqs in failed.items():
-        if t in report["trackers"]:
-            report["trackers"][t]["failed"] = seqs
-            report["trackers"][t]["missing"] = [
-                q for q in report["trackers"][t]["missing"] if q not in seqs
-            ]
-        else:
-            report["warnings"].append(f"{t}: failed on every sequence")
-        for q, why in seqs.items():
-            report["warnings"].append(f"{t} failed on {q}: {why}")
-    write_report(report, cfg.out)
+    report = build_report(scored, name, failed)
+    write_report(report, cfg.out, protocol)
     return report

@@ -16,7 +16,7 @@ __all__ = ["main"]
 
 def _score(args: argparse.Namespace) -> int:
     from .evaluate import score
-    from .report import ope_table, vot_table
+    from .protocols import protocol_for
 
     report = score(
         args.kind,
@@ -26,8 +26,7 @@ def _score(args: argparse.Namespace) -> int:
         convention=args.convention,
         out=args.out,
     )
-    table = ope_table if args.kind == "otb" else vot_table
-    print(table(report, per_sequence=not args.summary))
+    print(protocol_for(args.kind).table(report, per_sequence=not args.summary))
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     for name, t in report["trackers"].items():
@@ -42,7 +41,6 @@ def _score(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from .benchmark import BenchConfig, run_benchmark
-    from .report import ope_table, vot_table
 
     flags = {
         "kind": args.kind,
@@ -70,7 +68,7 @@ def _bench(args: argparse.Namespace) -> int:
 
         executor = RayExecutor(args.ray_address)
     report = run_benchmark(cfg, executor)
-    print((ope_table if cfg.kind == "otb" else vot_table)(report, per_sequence=not args.summary))
+    print(cfg.protocol.table(report, per_sequence=not args.summary))
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     print(f"report written to {cfg.out}/report.json", file=sys.stderr)

@@ -4,30 +4,24 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
-from .datasets import Sequence, load_otb, load_pysot_json, load_vot
-from .errors import DatasetError, ResultFormatError
+from .datasets import Sequence
+from .errors import ResultFormatError
 from .metrics.vot import Convention
+from .outputs import output_folder
+from .protocols import Kind, protocol_for
 from .report import build_report, write_report
-from .scoring import ScoredSet, score_otb_results, score_vot_results
+from .scoring import ScoredSet
 
 __all__ = ["load_dataset", "score"]
-
-Kind = Literal["otb", "vot"]
 
 
 def load_dataset(
     kind: Kind, data: str | Path | None = None, gt: str | Path | None = None
 ) -> list[Sequence]:
     """Sequences from a pysot JSON (``gt``; frames under ``data`` if given) or a dataset folder."""
-    if gt is not None:
-        return load_pysot_json(gt, images=data)
-    if data is None:
-        raise DatasetError(
-            "no dataset given: pass a dataset folder (--data) or a pysot JSON (--gt)"
-        )
-    return load_otb(data) if kind == "otb" else load_vot(data)
+    return protocol_for(kind).load(data, gt)
 
 
 def score(
@@ -45,13 +39,11 @@ def score(
     and the results are in its ``warnings``. Results of which nothing at all can be scored are a
     :class:`ResultFormatError` giving the first reason, not an empty report.
     """
+    protocol = protocol_for(kind, convention=convention, interval=interval)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")  # collected in the report instead
-        sequences = load_dataset(kind, data, gt)
-        if kind == "otb":
-            scored = score_otb_results(results, sequences)
-        else:
-            scored = score_vot_results(results, sequences, convention=convention, interval=interval)
+        sequences = protocol.load(data, gt)
+        scored = protocol.score(results, sequences)
     if not scored.scores:
         raise ResultFormatError(f"{results}: nothing could be scored: {_first_reason(scored)}")
     loading = [str(w.message) for w in caught if str(w.message) not in scored.warnings]
@@ -59,7 +51,8 @@ def score(
     report = build_report(scored, name)
     report["warnings"] = loading + report["warnings"]
     if out is not None:
-        write_report(report, out)
+        with output_folder(out) as folder:
+            write_report(report, folder, protocol)
     return report
 
 

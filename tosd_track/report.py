@@ -23,7 +23,7 @@ import math
 import statistics
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from . import __version__
 from .metrics.ope import OPEScore
@@ -79,8 +79,14 @@ def _overall_fps(per_seq: Mapping[str, float]) -> float | None:
     return float(statistics.fmean(per_seq.values())) if per_seq else None
 
 
-def build_report(scored: ScoredSet, dataset_name: str) -> dict[str, Any]:
-    """The report dictionary of a :class:`~tosd_track.scoring.ScoredSet` (see the module doc)."""
+def build_report(
+    scored: ScoredSet,
+    dataset_name: str,
+    failed: Mapping[str, Mapping[str, str]] | None = None,
+) -> dict[str, Any]:
+    """The report dictionary of a :class:`~tosd_track.scoring.ScoredSet` (see the module doc);
+    ``failed`` (tracker -> sequence -> why) names the runs that failed in ``bench``."""
+    failed = failed or {}
     trackers: dict[str, Any] = {}
     for name, score in scored.scores.items():
         fps = scored.fps.get(name, {})
@@ -109,9 +115,17 @@ def build_report(scored: ScoredSet, dataset_name: str) -> dict[str, Any]:
                 for q, s in score.sequences.items()
             }
         entry["sequences_scored"] = len(entry["sequences"])
-        entry["missing"] = scored.missing.get(name, [])
+        gone = failed.get(name, {})
+        entry["missing"] = [q for q in scored.missing.get(name, []) if q not in gone]
         entry["not_scored"] = scored.skipped.get(name, {})
+        if gone:
+            entry["failed"] = dict(gone)
         trackers[name] = entry
+    notes = list(scored.warnings)
+    for t, seqs in failed.items():
+        if t not in trackers:
+            notes.append(f"{t}: failed on every sequence")
+        notes += [f"{t} failed on {q}: {why}" for q, why in seqs.items()]
     return {
         "schema": REPORT_SCHEMA,
         "version": REPORT_VERSION,
@@ -120,7 +134,7 @@ def build_report(scored: ScoredSet, dataset_name: str) -> dict[str, Any]:
         "convention": scored.convention,
         "dataset": {"name": dataset_name, "sequences": scored.n_sequences},
         "trackers": trackers,
-        "warnings": list(scored.warnings),
+        "warnings": notes,
     }
 
 
@@ -202,15 +216,24 @@ def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
     return "\n".join(lines)
 
 
-def write_report(report: Mapping[str, Any], out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write ``report.json``, ``report.md`` and the plots into ``out_dir``; returns the paths."""
-    from .plots import plot_eao, plot_ope
+class ReportFormat(Protocol):
+    """How a protocol tables and plots its report (:class:`tosd_track.protocols.EvalProtocol`)."""
 
+    def table(self, report: Mapping[str, Any], per_sequence: bool = True) -> str: ...
+
+    def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]: ...
+
+
+def write_report(
+    report: Mapping[str, Any], out_dir: str | Path, protocol: ReportFormat, plots: bool = True
+) -> list[Path]:
+    """Write ``report.json``, ``report.md`` and ``protocol``'s plots into ``out_dir``; returns
+    the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "report.md"]
     atomic_write_text(paths[0], json.dumps(report, indent=2, allow_nan=False) + "\n")
-    table = ope_table(report) if report["kind"] == "otb" else vot_table(report)
+    table = protocol.table(report)
     warn = "".join(f"- {w}\n" for w in report["warnings"])
     atomic_write_text(
         paths[1],
@@ -218,5 +241,5 @@ def write_report(report: Mapping[str, Any], out_dir: str | Path, plots: bool = T
         f"{table}\n" + (f"\n## Warnings\n\n{warn}" if warn else ""),
     )
     if plots and report["trackers"]:
-        paths += plot_ope(report, out) if report["kind"] == "otb" else plot_eao(report, out)
+        paths += protocol.plot(report, out)
     return paths

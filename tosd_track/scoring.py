@@ -16,7 +16,7 @@ warning.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from collections.abc import Sequence as Seq
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,10 +28,19 @@ from .datasets import Sequence
 from .errors import ResultFormatError
 from .metrics.ope import OPEScore, evaluate_ope
 from .metrics.vot import Convention, VOTScore, evaluate_vot
-from .results.otb import find_result_file, read_otb_result, read_times
-from .results.vot import find_vot_results, read_vot_result
+from .results.otb import find_result_file, holds_otb_results, read_otb_result, read_times
+from .results.vot import find_vot_results, holds_vot_results, read_vot_result
 
-__all__ = ["ScoredSet", "fps_from_times", "score_otb_results", "score_vot_results", "tracker_dirs"]
+__all__ = [
+    "OTB_LAYOUT",
+    "VOT_LAYOUT",
+    "ResultLayout",
+    "ScoredSet",
+    "fps_from_times",
+    "score_otb_results",
+    "score_vot_results",
+    "tracker_dirs",
+]
 
 
 @dataclass(frozen=True)
@@ -59,6 +68,19 @@ class ScoredSet:
     n_sequences: int = 0
 
 
+@dataclass(frozen=True)
+class ResultLayout:
+    """Where a protocol's result files lie in a tracker folder: a pattern for messages, and a
+    test that a folder holds any."""
+
+    pattern: str
+    holds: Callable[[Path], bool]
+
+
+OTB_LAYOUT = ResultLayout("<Tracker>/<Seq>.txt", holds_otb_results)
+VOT_LAYOUT = ResultLayout("<Tracker>/baseline/<seq>/<seq>_001.txt", holds_vot_results)
+
+
 def fps_from_times(times: np.ndarray | None) -> float | None:
     """got10k's speed: the mean over frames of ``1 / time`` (frames with a time > 0)."""
     if times is None:
@@ -68,33 +90,17 @@ def fps_from_times(times: np.ndarray | None) -> float | None:
     return float(np.mean(1.0 / t)) if len(t) else None
 
 
-def _holds_results(folder: Path, kind: Literal["otb", "vot"]) -> bool:
-    """Whether ``folder`` has a result file of ``kind`` where the layout puts them."""
-    try:
-        if kind == "otb":
-            return any(
-                p.suffix == ".txt" and not p.name.startswith(".") and p.is_file()
-                for p in folder.iterdir()
-            )
-        base = folder / "baseline"
-        return base.is_dir() and any(
-            q.suffix in (".txt", ".bin") for p in base.iterdir() if p.is_dir() for q in p.iterdir()
-        )
-    except OSError:  # unreadable: it has no result we can score
-        return False
-
-
 def tracker_dirs(
     results_dir: Path,
     trackers: Mapping[str, str] | None = None,
-    kind: Literal["otb", "vot"] | None = None,
+    layout: ResultLayout | None = None,
     notes: list[str] | None = None,
 ) -> list[tuple[Path, str]]:
     """(folder, display name) of each tracker folder; with ``trackers`` (folder -> name) only those.
 
-    Without ``trackers``, and given ``kind``, a sub-folder with no result file of that kind (an
-    empty folder, a symlink loop) is skipped with a warning (added to ``notes``); a results
-    folder with no tracker left is a :class:`ResultFormatError`.
+    Without ``trackers``, and given the ``layout`` of the results, a sub-folder with no result
+    file in that layout (an empty folder, a symlink loop) is skipped with a warning (added to
+    ``notes``); a results folder with no tracker left is a :class:`ResultFormatError`.
     """
     if not results_dir.is_dir():
         if trackers is not None:
@@ -104,21 +110,20 @@ def tracker_dirs(
     dirs = [p for p in entries if p.is_dir()]
     if trackers is not None:
         return [(p, trackers[p.name]) for p in dirs if p.name in trackers]
-    if kind is not None:
-        layout = (
-            "<Tracker>/<Seq>.txt" if kind == "otb" else "<Tracker>/baseline/<seq>/<seq>_001.txt"
-        )
+    if layout is not None:
         for p in entries:
             if p.is_symlink() and not p.exists():
                 _note(notes, f"{p}: broken symbolic link or symlink loop; skipped", stacklevel=4)
-            elif p in dirs and not _holds_results(p, kind):
+            elif p in dirs and not layout.holds(p):
                 _note(
-                    notes, f"{p}: no result files ({layout}); not a tracker, skipped", stacklevel=4
+                    notes,
+                    f"{p}: no result files ({layout.pattern}); not a tracker, skipped",
+                    stacklevel=4,
                 )
                 dirs.remove(p)
         if not dirs:
             raise ResultFormatError(
-                f"{results_dir}: no tracker folder holds result files ({layout})"
+                f"{results_dir}: no tracker folder holds result files ({layout.pattern})"
             )
     if not dirs:
         raise ResultFormatError(f"{results_dir}: no tracker folders (expected <Tracker>/<Seq>.txt)")
@@ -165,7 +170,7 @@ def score_otb_results(
     notes: list[str] = []
     res = ScoredSet("otb", {}, warnings=notes, convention="got10k", n_sequences=len(sequences))
     attrs = {s.name: s.attributes for s in sequences}
-    for tdir, name in tracker_dirs(Path(results_dir), trackers, "otb", notes):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers, OTB_LAYOUT, notes):
         preds, gts, names = [], [], []
         for seq in sequences:
             try:
@@ -216,7 +221,7 @@ def score_vot_results(
     """Supervised VOT scores of every tracker folder (or of ``trackers``: folder -> name)."""
     notes: list[str] = []
     res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
-    for tdir, name in tracker_dirs(Path(results_dir), trackers, "vot", notes):
+    for tdir, name in tracker_dirs(Path(results_dir), trackers, VOT_LAYOUT, notes):
         runs, gts, sizes, names, paths = [], [], [], [], []
         for seq in sequences:
             try:

@@ -20,6 +20,7 @@ from ..errors import ResultFormatError
 __all__ = [
     "find_result_file",
     "find_result_folder",
+    "holds_otb_results",
     "read_otb_result",
     "read_times",
     "write_otb_result",
@@ -132,3 +133,14 @@ def write_otb_result(
         )
     atomic_write_text(path, "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in b))
     return path
+
+
+def holds_otb_results(folder: Path) -> bool:
+    """Whether ``folder`` holds a one-pass result file (``<Seq>.txt``, not hidden)."""
+    try:
+        return any(
+            p.suffix == ".txt" and not p.name.startswith(".") and p.is_file()
+            for p in folder.iterdir()
+        )
+    except OSError:  # unreadable: it has no result we can score
+        return False

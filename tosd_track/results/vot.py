@@ -19,7 +19,13 @@ from ..errors import ResultFormatError
 from ..metrics.vot import REGION, Trajectory
 from .otb import atomic_write_text, find_result_folder
 
-__all__ = ["read_vot_result", "vot_result_path", "write_vot_result"]
+__all__ = [
+    "find_vot_results",
+    "holds_vot_results",
+    "read_vot_result",
+    "vot_result_path",
+    "write_vot_result",
+]
 
 
 def vot_result_path(tracker_dir: str | Path, seq_name: str, repetition: int = 1) -> Path:
@@ -137,3 +143,14 @@ def write_vot_result(
         )
     atomic_write_text(path, "".join(lines))
     return path
+
+
+def holds_vot_results(folder: Path) -> bool:
+    """Whether ``folder`` holds a supervised result (``baseline/<seq>/*.txt`` or ``.bin``)."""
+    try:
+        base = folder / "baseline"
+        return base.is_dir() and any(
+            q.suffix in (".txt", ".bin") for p in base.iterdir() if p.is_dir() for q in p.iterdir()
+        )
+    except OSError:  # unreadable: it has no result we can score
+        return False

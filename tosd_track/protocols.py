@@ -1,0 +1,229 @@
+"""The field's two evaluation protocols as objects.
+
+Each protocol owns everything that differs between one-pass and supervised evaluation: which
+dataset layout it reads, how a tracker runs on a sequence, where the results go and how they
+are found, when a result is finished, and how results are scored, tabled and plotted. The rest
+of the project (``bench``, ``score``, the report) asks the protocol and never branches on its
+kind.
+
+* :class:`OnePass` (``kind = "otb"``): OTB's one-pass evaluation; results in the pysot layout
+  ``<Tracker>/<Seq>.txt`` with got10k's ``times/<Seq>_time.txt``.
+* :class:`Supervised` (``kind = "vot"``): VOT2018's supervised protocol; results in the VOT
+  toolkit's layout ``<Tracker>/baseline/<seq>/<seq>_001.txt``, scored under the ``vot``
+  (official toolkit) or ``pysot`` convention.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from collections.abc import Sequence as Seq
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+from .datasets import Sequence, load_otb, load_pysot_json, load_vot
+from .errors import ConfigError, DatasetError, TosdError
+from .metrics.vot import Convention
+from .results.otb import read_otb_result, read_times, write_otb_result
+from .results.vot import read_vot_result, vot_result_path, write_vot_result
+from .runner import SingleTracker, run_ope, run_supervised
+from .scoring import (
+    OTB_LAYOUT,
+    VOT_LAYOUT,
+    ResultLayout,
+    ScoredSet,
+    score_otb_results,
+    score_vot_results,
+)
+
+__all__ = ["KINDS", "EvalProtocol", "Kind", "OnePass", "Supervised", "protocol_for"]
+
+Kind = Literal["otb", "vot"]
+KINDS: tuple[Kind, ...] = ("otb", "vot")
+
+
+@dataclass(frozen=True)
+class Run:
+    """What running a tracker on a sequence took: frames and tracker seconds."""
+
+    frames: int
+    seconds: float
+
+
+class EvalProtocol(ABC):
+    """One evaluation protocol; see the module docstring."""
+
+    kind: ClassVar[Kind]
+    #: where result files lie in a tracker folder
+    layout: ClassVar[ResultLayout]
+    #: runs of each tracker on each sequence
+    repetitions: int = 1
+
+    def load(self, data: str | Path | None = None, gt: str | Path | None = None) -> list[Sequence]:
+        """Sequences from a pysot JSON (``gt``; frames under ``data`` if given) or a dataset
+        folder of this protocol's layout."""
+        if gt is not None:
+            return load_pysot_json(gt, images=data)
+        if data is None:
+            raise DatasetError(
+                "no dataset given: pass a dataset folder (--data) or a pysot JSON (--gt)"
+            )
+        return self._load_folder(data)
+
+    @classmethod
+    def from_options(cls, **options: Any) -> EvalProtocol:
+        """The protocol with the options it takes (None: its default); the others ignored."""
+        import dataclasses
+
+        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        return cls(**{k: v for k, v in options.items() if k in names and v is not None})
+
+    @abstractmethod
+    def _load_folder(self, data: str | Path) -> list[Sequence]: ...
+
+    @abstractmethod
+    def result_path(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> Path:
+        """Where a run's result file goes."""
+
+    @abstractmethod
+    def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
+        """Run ``tracker`` on ``seq`` and write its result (atomically) under ``tracker_dir``."""
+
+    @abstractmethod
+    def _complete(self, path: Path, seq: Sequence) -> bool: ...
+
+    def is_finished(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> bool:
+        """Whether the run's result is there and complete: a frame count that fits the sequence.
+
+        Results are written atomically, so an incomplete file was damaged or cut short by
+        something else (a full disk, a copy); it is to be redone, not trusted.
+        """
+        path = self.result_path(tracker_dir, seq, repetition)
+        if not path.is_file():
+            return False
+        try:
+            return self._complete(path, seq)
+        except (TosdError, OSError):
+            return False
+
+    @abstractmethod
+    def score(
+        self,
+        results_dir: str | Path,
+        sequences: Seq[Sequence],
+        trackers: Mapping[str, str] | None = None,
+    ) -> ScoredSet:
+        """Scores of every tracker folder under ``results_dir`` (or of ``trackers``: folder ->
+        name)."""
+
+    @abstractmethod
+    def table(self, report: Mapping[str, Any], per_sequence: bool = True) -> str:
+        """The report's figures as Markdown tables."""
+
+    @abstractmethod
+    def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]:
+        """The report's plots, written into ``out``."""
+
+
+@dataclass(frozen=True)
+class OnePass(EvalProtocol):
+    """OTB one-pass evaluation, scored as got10k does."""
+
+    kind: ClassVar[Kind] = "otb"
+    layout: ClassVar[ResultLayout] = OTB_LAYOUT
+
+    def _load_folder(self, data: str | Path) -> list[Sequence]:
+        return load_otb(data)
+
+    def result_path(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> Path:
+        return tracker_dir / f"{seq.name}.txt"
+
+    def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
+        boxes, times = run_ope(tracker, seq)
+        write_otb_result(tracker_dir, seq.name, boxes, times)
+        return Run(len(times), float(times.sum()))
+
+    def _complete(self, path: Path, seq: Sequence) -> bool:
+        n = len(read_otb_result(path))
+        times = read_times(path.parent / "times" / f"{seq.name}_time.txt")
+        return n == len(seq) and (times is None or len(times) == n)
+
+    def score(
+        self,
+        results_dir: str | Path,
+        sequences: Seq[Sequence],
+        trackers: Mapping[str, str] | None = None,
+    ) -> ScoredSet:
+        return score_otb_results(results_dir, sequences, trackers)
+
+    def table(self, report: Mapping[str, Any], per_sequence: bool = True) -> str:
+        from .report import ope_table
+
+        return ope_table(report, per_sequence)
+
+    def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]:
+        from .plots import plot_ope
+
+        return plot_ope(report, out)
+
+
+@dataclass(frozen=True)
+class Supervised(EvalProtocol):
+    """VOT2018's supervised protocol (failure at zero overlap, re-initialisation ``skip``
+    frames later; burn-in 10 for accuracy), scored under ``convention`` with the EAO over
+    ``interval``."""
+
+    kind: ClassVar[Kind] = "vot"
+    layout: ClassVar[ResultLayout] = VOT_LAYOUT
+    convention: Convention = "vot"
+    interval: tuple[int, int] = (100, 356)
+    skip: int = 5
+    repetitions: int = 1
+
+    def __post_init__(self) -> None:
+        if self.convention not in ("vot", "pysot"):
+            raise ConfigError(f"convention must be 'vot' or 'pysot', got {self.convention!r}")
+
+    def _load_folder(self, data: str | Path) -> list[Sequence]:
+        return load_vot(data)
+
+    def result_path(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> Path:
+        return vot_result_path(tracker_dir, seq.name, repetition)
+
+    def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
+        traj, times = run_supervised(tracker, seq, skip=self.skip)
+        write_vot_result(tracker_dir, seq.name, traj, times, repetition)
+        return Run(len(times), float(times.sum()))
+
+    def _complete(self, path: Path, seq: Sequence) -> bool:
+        return len(read_vot_result(path).codes) == len(seq)
+
+    def score(
+        self,
+        results_dir: str | Path,
+        sequences: Seq[Sequence],
+        trackers: Mapping[str, str] | None = None,
+    ) -> ScoredSet:
+        return score_vot_results(results_dir, sequences, self.convention, self.interval, trackers)
+
+    def table(self, report: Mapping[str, Any], per_sequence: bool = True) -> str:
+        from .report import vot_table
+
+        return vot_table(report, per_sequence)
+
+    def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]:
+        from .plots import plot_eao
+
+        return plot_eao(report, out)
+
+
+_PROTOCOLS: dict[str, type[OnePass] | type[Supervised]] = {"otb": OnePass, "vot": Supervised}
+
+
+def protocol_for(kind: str, **options: Any) -> EvalProtocol:
+    """The protocol of ``kind`` (``"otb"`` or ``"vot"``); ``options`` are a supervised run's
+    ``convention``, ``interval``, ``skip`` and ``repetitions`` (ignored for one-pass)."""
+    if kind not in _PROTOCOLS:
+        raise ConfigError(f"benchmark kind must be 'otb' or 'vot', got {kind!r}")
+    return _PROTOCOLS[kind].from_options(**options)
