@@ -2,8 +2,9 @@
 
 * ``tosd:<config>``: our tracker with a configuration from ``configs/`` (``tosd:fusion``,
   ``tosd:shape``, ``tosd:color``) or a TOML path (``tosd:path/to/mine.toml``);
-* ``cv:<name>``: an OpenCV peer from :mod:`trackers.opencv` (``cv:CSRT``, ``cv:KCF``,
-  ``cv:MOSSE``, ``cv:MedianFlow`` from the contrib build, ``cv:MIL`` from the base build).
+* ``cv:<name>``: an OpenCV peer from :mod:`tosd_track.peers.opencv`, installed from the
+  repository folder ``trackers/`` (``cv:CSRT``, ``cv:KCF``, ``cv:MOSSE``, ``cv:MedianFlow``
+  from the contrib build, ``cv:MIL`` from the base build).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ __all__ = ["known_trackers", "make_tracker", "validate_tracker_name"]
 
 
 def known_trackers() -> list[str]:
-    from trackers.opencv import OPENCV_TRACKERS
+    from .peers.opencv import OPENCV_TRACKERS
 
     return [f"tosd:{c}" for c in available_configs()] + [f"cv:{n}" for n in OPENCV_TRACKERS]
 
@@ -41,7 +42,7 @@ def validate_tracker_name(name: str) -> str:
         except ConfigError as exc:
             raise ConfigError(f"tracker {name!r}: {exc}") from None
     else:
-        from trackers.opencv import OPENCV_TRACKERS
+        from .peers.opencv import OPENCV_TRACKERS
 
         if arg.lower() not in {n.lower() for n in OPENCV_TRACKERS}:
             raise ConfigError(f"unknown tracker {name!r}; known: {', '.join(known_trackers())}")
@@ -55,7 +56,7 @@ def make_tracker(name: str) -> Any:
         from .tracker import Tracker
 
         return Tracker(arg)
-    from trackers.opencv import OPENCV_TRACKERS, OpenCVTracker
+    from .peers.opencv import OPENCV_TRACKERS, OpenCVTracker
 
     proper = {n.lower(): n for n in OPENCV_TRACKERS}.get(arg.lower(), arg)
     return OpenCVTracker(proper)

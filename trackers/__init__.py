@@ -1,4 +1,8 @@
-"""Peer trackers behind the same interface as ours (``init(frame, box)``, ``update(frame)``)."""
+"""Peer trackers behind the same interface as ours (``init(frame, box)``, ``update(frame)``).
+
+Installed as ``tosd_track.peers`` (pyproject.toml's ``package-dir``): PyPI's unrelated
+``trackers`` owns the top-level name.
+"""
 
 from .opencv import OPENCV_TRACKERS, OpenCVTracker
 
