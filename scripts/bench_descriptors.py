@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import cv2
@@ -25,14 +26,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from tosd_track.augment import random_view
 from tosd_track.config import load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import describe_masks
+from tosd_track.metrics.matching import matching_metrics
 from tosd_track.segmentation import SuperpixelSegmenter, segment_object
-
-CROP = 2.5  # context around the object, in object sizes
+from tosd_track.threads import single_thread
+from tosd_track.tracking.geometry import is_grey, object_crop
 
 
 def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool, net=None):  # type: ignore[no-untyped-def]
@@ -47,49 +50,6 @@ def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool, n
         with torch.no_grad():
             out["learned"] = net(*prepare_inputs(img, masks, window[None], cfg, grey_image))
     return out
-
-
-def _object_crop(frame: np.ndarray, box: np.ndarray, px: int) -> tuple[np.ndarray, np.ndarray]:
-    x, y, w, h = box
-    f = px / np.sqrt(w * h)
-    size = (int(round(w * f * CROP)) | 1, int(round(h * f * CROP)) | 1)
-    cx, cy = x + w / 2, y + h / 2
-    m = np.array([[f, 0, (size[0] - 1) / 2 - f * cx], [0, f, (size[1] - 1) / 2 - f * cy]])
-    crop = cv2.warpAffine(frame, m, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    win = np.array([(size[0] - 1) / 2 - w * f / 2, (size[1] - 1) / 2 - h * f / 2, w * f, h * f])
-    return crop, win
-
-
-def _warp(
-    img: np.ndarray, win: np.ndarray, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A random homography and photometric change of ``img``: the warped image, the box around
-    the warped window ``win``, and the 3x3 homography (image -> warped image)."""
-    h, w = img.shape[:2]
-    c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
-    a, s = np.deg2rad(rng.uniform(-30, 30)), rng.uniform(0.8, 1.25)
-    r = np.array([[s * np.cos(a), -s * np.sin(a), 0], [s * np.sin(a), s * np.cos(a), 0], [0, 0, 1]])
-    p = np.eye(3)
-    p[2, :2] = rng.uniform(-0.002, 0.002, 2)
-    hom = np.linalg.inv(c) @ p @ r @ c
-    out = cv2.warpPerspective(
-        img, hom, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )
-    x, y, bw, bh = win
-    corners = np.array([[x, y, 1], [x + bw, y, 1], [x + bw, y + bh, 1], [x, y + bh, 1]]) @ hom.T
-    corners = corners[:, :2] / corners[:, 2:]
-    (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
-    out = out.astype(np.float32) * rng.uniform(0.7, 1.3) + rng.uniform(-20, 20)
-    out = 255 * (np.clip(out, 0, 255) / 255) ** rng.uniform(0.7, 1.4)
-    if rng.random() < 0.5:
-        out = cv2.GaussianBlur(out, (0, 0), 1.0)
-    return np.clip(out, 0, 255).astype(np.uint8), np.array([x0, y0, x1 - x0, y1 - y0]), hom
-
-
-def _auc(pos: np.ndarray, neg: np.ndarray) -> float:
-    scores = np.concatenate([pos, neg])
-    ranks = np.argsort(np.argsort(scores, kind="stable"), kind="stable") + 1.0
-    return float((ranks[: len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg)))
 
 
 def main() -> None:
@@ -108,6 +68,12 @@ def main() -> None:
         help="also the learned descriptors (shipped weights, or a path)",
     )
     args = ap.parse_args()
+    with single_thread():
+        study(args)
+
+
+def study(args: argparse.Namespace) -> None:
+    """The study's objects, their warps, and the table (one thread for OpenCV and torch)."""
     net = TOSDNet.load(args.learned) if args.learned else None
     cfg = load_config(args.config)
     seg = SuperpixelSegmenter(cfg.superpixel_size)
@@ -122,14 +88,14 @@ def main() -> None:
     for s_id, seq in enumerate(seqs):
         for i in np.linspace(0, len(seq) - 1, args.per_sequence).astype(int):
             frame = seq.frame(int(i))
-            grey_image = bool(np.array_equal(frame[..., 0], frame[..., 1]))
-            crop, win = _object_crop(frame, seq.boxes[i], cfg.template_px)
+            grey_image = is_grey(frame)
+            crop, win = object_crop(frame, seq.boxes[i], cfg.template_px)
             d = _describe(crop, win, cfg, seg, grey_image, net)
             for src, k in gallery:
                 gallery[(src, k)].append(np.asarray(getattr(d[src], k)[0]))
             seq_of.append(s_id)
             for _ in range(args.warps):
-                wimg, wwin, _ = _warp(crop, win, rng)
+                wimg, wwin, _ = random_view(crop, win, rng)
                 q = _describe(wimg, wwin, cfg, seg, grey_image, net)
                 for src, k in queries:
                     queries[(src, k)].append(np.asarray(getattr(q[src], k)[0]))
@@ -137,12 +103,9 @@ def main() -> None:
     owner_arr, seq_arr = np.array(owner), np.array(seq_of)
     if net is not None:
         # inference time of the learned model, batched as the tracker batches a frame's candidates
-        import time
-
         import torch
 
-        torch.set_num_threads(1)
-        crop, win = _object_crop(seqs[0].frame(0), seqs[0].boxes[0], cfg.template_px)
+        crop, win = object_crop(seqs[0].frame(0), seqs[0].boxes[0], cfg.template_px)
         masks = np.repeat(np.ones(crop.shape[:2], bool)[None], 5, axis=0)
         inputs = prepare_inputs(crop, masks, np.repeat(win[None], 5, axis=0), cfg)
         with torch.no_grad():
@@ -163,29 +126,10 @@ def main() -> None:
             np.stack(gallery[(src, k)]), np.stack(queries[(src, k)]), owner_arr, seq_arr
         )
         print(
-            f"| {k} ({src}) | {m['pos'].mean():.3f} ± {m['pos'].std():.3f} | "
-            f"{m['neg'].mean():.3f} ± {m['neg'].std():.3f} | {m['gap']:.3f} | {m['r1']:.3f} | "
-            f"{m['r5']:.3f} | {m['r10']:.3f} | {m['auc']:.3f} |"
+            f"| {k} ({src}) | {m.pos.mean():.3f} ± {m.pos.std():.3f} | "
+            f"{m.neg.mean():.3f} ± {m.neg.std():.3f} | {m.gap:.3f} | {m.recall[1]:.3f} | "
+            f"{m.recall[5]:.3f} | {m.recall[10]:.3f} | {m.auc:.3f} |"
         )
-
-
-def matching_metrics(
-    gallery: np.ndarray, queries: np.ndarray, owner: np.ndarray, seq_of: np.ndarray
-) -> dict:  # type: ignore[type-arg]
-    """Similarities of positive and negative pairs, their gap, Recall@1/5/10 and ROC AUC.
-
-    ``gallery`` ``(N, D)`` and ``queries`` ``(Q, D)`` unit descriptors; ``owner[q]`` is the
-    object query ``q`` was warped from; ``seq_of[n]`` the sequence of object ``n``.
-    """
-    sim = queries @ gallery.T  # (queries, objects)
-    pos = sim[np.arange(len(queries)), owner]
-    # the other frames of a sequence show the same target: neither negatives nor rivals
-    other = seq_of[None, :] != seq_of[owner][:, None]
-    neg = sim[other]
-    rank = ((sim > pos[:, None]) & other).sum(axis=1)  # other objects scored above the true one
-    out = {"pos": pos, "neg": neg, "gap": float(pos.mean() - neg.mean()), "auc": _auc(pos, neg)}
-    out.update({f"r{r}": float(np.mean(rank < r)) for r in (1, 5, 10)})
-    return out
 
 
 if __name__ == "__main__":

@@ -25,24 +25,17 @@ from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
 from tosd_track.runner import SRE_PERTURBATIONS, run_ope, sre_init_boxes
+from tosd_track.threads import single_thread
 
 _SEQS: list = []
 
 
 def _job(args: tuple[str, int, int]) -> np.ndarray:
-    import cv2
-
-    cv2.setNumThreads(1)
-    try:
-        import torch
-
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
     name, i, k = args
     seq = _SEQS[i]
     box = None if k < 0 else sre_init_boxes(seq.init_box)[k]
-    return run_ope(make_tracker(name), seq, box)[0]
+    with single_thread():  # one core per worker process
+        return run_ope(make_tracker(name), seq, box)[0]
 
 
 def main() -> None:

@@ -32,18 +32,19 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_descriptors import _object_crop, _warp, matching_metrics
-
+from tosd_track.augment import random_view
 from tosd_track.config import load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import shape_descriptors
 from tosd_track.descriptors.keypoints import DETECTORS, detect_salient_points
+from tosd_track.metrics.matching import matching_metrics
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.runner import run_ope
 from tosd_track.segmentation import SuperpixelSegmenter, segment_object
+from tosd_track.threads import single_thread
 from tosd_track.tracker import Tracker
+from tosd_track.tracking.geometry import is_grey, object_crop
 
 
 def _repeatability(p: np.ndarray, q: np.ndarray, hom: np.ndarray, shape) -> float | None:  # type: ignore[no-untyped-def]
@@ -70,10 +71,12 @@ def main() -> None:
     ap.add_argument("--sequences", nargs="+", help="only these sequences (default: all)")
     ap.add_argument("--track", action="store_true", help="also track OTB with each detector")
     args = ap.parse_args()
-    cv2.setNumThreads(1)
-    import torch
+    with single_thread():
+        study(args)
 
-    torch.set_num_threads(1)
+
+def study(args: argparse.Namespace) -> None:
+    """The objects and their warps, then each detector's figures (one thread)."""
     base = load_config("fusion")
     seg = SuperpixelSegmenter(base.superpixel_size)
     seqs = select_sequences(load_otb(args.data), args.sequences)
@@ -83,11 +86,11 @@ def main() -> None:
     for s_id, seq in enumerate(seqs):
         for i in np.linspace(0, len(seq) - 1, args.per_sequence).astype(int):
             frame = seq.frame(int(i))
-            grey_image = bool(np.array_equal(frame[..., 0], frame[..., 1]))
-            crop, win = _object_crop(frame, seq.boxes[i], base.template_px)
+            grey_image = is_grey(frame)
+            crop, win = object_crop(frame, seq.boxes[i], base.template_px)
             warps = []
             for _ in range(args.warps):
-                wimg, wwin, hom = _warp(crop, win, rng)
+                wimg, wwin, hom = random_view(crop, win, rng)
                 wm = segment_object(
                     wimg, wwin, seg, base.color_bins, base.mask_likelihood, grey_image
                 )
@@ -126,9 +129,9 @@ def main() -> None:
             "detector": det,
             "repeat": float(np.mean(rep)),
             "ms": 1000 * statistics.median(times),
-            "gap": m["gap"],
-            "r1": m["r1"],
-            "auc": m["auc"],
+            "gap": m.gap,
+            "r1": m.recall[1],
+            "auc": m.auc,
         }
         if args.track:
             cfg = dataclasses.replace(base, salient_detector=det, name=f"fusion-{det}")

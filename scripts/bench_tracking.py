@@ -15,7 +15,6 @@ import statistics
 import sys
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -24,6 +23,7 @@ from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
 from tosd_track.runner import run_ope
+from tosd_track.threads import single_thread
 
 
 def main() -> None:
@@ -34,13 +34,12 @@ def main() -> None:
     )
     ap.add_argument("--sequences", nargs="*", default=None)
     args = ap.parse_args()
-    cv2.setNumThreads(1)
-    try:
-        import torch
+    with single_thread():
+        bench(args)
 
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
+
+def bench(args: argparse.Namespace) -> None:
+    """Every tracker on every sequence, one pass (one thread), and the tables."""
     seqs = select_sequences(load_otb(args.data), args.sequences)
     results: dict[str, dict[str, tuple[np.ndarray, float]]] = {}
     for name in args.trackers:

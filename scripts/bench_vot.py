@@ -14,15 +14,13 @@ import argparse
 import sys
 from pathlib import Path
 
-import cv2
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_vot
 from tosd_track.metrics.vot import evaluate_vot
+from tosd_track.registry import make_tracker
 from tosd_track.runner import run_supervised
-from tosd_track.tracker import Tracker
-from trackers.opencv import OpenCVTracker
+from tosd_track.threads import single_thread
 
 
 def main() -> None:
@@ -30,16 +28,17 @@ def main() -> None:
     ap.add_argument("data")
     ap.add_argument("--trackers", nargs="+", default=["tosd:fusion", "cv:CSRT"])
     args = ap.parse_args()
-    cv2.setNumThreads(1)
+    with single_thread():
+        bench(args)
+
+
+def bench(args: argparse.Namespace) -> None:
+    """Every tracker on every sequence, supervised (one thread), and the table."""
     seqs = load_vot(args.data)
     print("| tracker | accuracy | failures | robustness | EAO | per sequence (A / failures) |")
     print("|---|---|---|---|---|---|")
     for name in args.trackers:
-        kind, _, arg = name.partition(":")
-        runs = []
-        for s in seqs:
-            trk = Tracker(arg) if kind == "tosd" else OpenCVTracker(arg)
-            runs.append([run_supervised(trk, s)[0]])
+        runs = [[run_supervised(make_tracker(name), s)[0]] for s in seqs]
         score = evaluate_vot(
             runs, [s.regions for s in seqs], [s.size for s in seqs], [s.name for s in seqs]
         )

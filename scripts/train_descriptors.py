@@ -31,11 +31,14 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from tosd_track import augment
 from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_vot
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, n_parameters, prepare_inputs
 from tosd_track.descriptors.losses import object_level_loss, point_level_loss
 from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
+from tosd_track.threads import single_thread
+from tosd_track.tracking.geometry import is_grey, object_crop
 
 SKIMAGE = (
     "astronaut",
@@ -59,15 +62,15 @@ CROP = 2.5
 def _crop(
     img: np.ndarray, mask: np.ndarray, box: np.ndarray, px: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`object_crop` of ``img``, and of ``mask`` by the same resampling but
+    nearest-neighbour (zero outside the image): crop, mask, window."""
+    crop, win = object_crop(img, box, px, CROP)
     x, y, w, h = box
-    f = px / np.sqrt(max(w * h, 1))
-    size = (int(round(w * f * CROP)) | 1, int(round(h * f * CROP)) | 1)
-    cx, cy = x + w / 2, y + h / 2
-    m = np.array([[f, 0, (size[0] - 1) / 2 - f * cx], [0, f, (size[1] - 1) / 2 - f * cy]])
-    c = cv2.warpAffine(img, m, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    mk = cv2.warpAffine(mask.astype(np.uint8), m, size, flags=cv2.INTER_NEAREST) > 0
-    win = np.array([(size[0] - 1) / 2 - w * f / 2, (size[1] - 1) / 2 - h * f / 2, w * f, h * f])
-    return c, mk, win
+    f = px / np.sqrt(w * h)  # object_crop's scale
+    hc, wc = crop.shape[:2]
+    m = np.array([[f, 0, (wc - 1) / 2 - f * (x + w / 2)], [0, f, (hc - 1) / 2 - f * (y + h / 2)]])
+    mk = cv2.warpAffine(mask.astype(np.uint8), m, (wc, hc), flags=cv2.INTER_NEAREST) > 0
+    return crop, mk, win
 
 
 def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) -> list[tuple]:
@@ -82,9 +85,7 @@ def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) ->
             img[..., :3] if img.ndim == 3 else np.stack([img] * 3, -1).astype(np.uint8),
             cv2.COLOR_RGB2BGR,
         )
-        grey_image = bool(
-            np.array_equal(img[..., 0], img[..., 1]) and np.array_equal(img[..., 1], img[..., 2])
-        )
+        grey_image = is_grey(img)
         size = max(min(img.shape[:2]) // 6, 16)
         labels = SuperpixelSegmenter(size, iterations=4).segment(img)
         for lab in rng.permutation(int(labels.max()) + 1)[:12]:
@@ -101,9 +102,7 @@ def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) ->
         for seq in load_vot(vot_root):
             for i in range(0, len(seq), 5):
                 frame = seq.frame(i)
-                crop, _, win = _crop(
-                    frame, np.zeros(frame.shape[:2], bool), np.array(seq.boxes[i]), px
-                )
+                crop, win = object_crop(frame, seq.boxes[i], px, CROP)
                 mask = segment_object(crop, win, seg, cfg.color_bins, cfg.mask_likelihood)
                 objects.append((crop, mask, win, False))
     return objects
@@ -112,40 +111,29 @@ def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) ->
 def random_view(
     img: np.ndarray,
     mask: np.ndarray,
+    win: np.ndarray,
     rng: np.random.Generator,
     segmenter: Segmenter | None = None,
     cfg: TrackerConfig | None = None,
     grey_image: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A random homography + photometric change of an object: image, mask, box, homography.
+    """A positive view of an object (:func:`tosd_track.augment.random_view`, ``TRAINING``
+    ranges): image, mask, box, homography. The box is that of the warped mask.
 
     With a ``segmenter`` (and the ``cfg`` giving its colour bins and mask threshold), the view's
     mask is cut out again by the segmenter in the warped image (as the tracker and the
     descriptor study see it) instead of being the warped mask, so the shape branch learns to
     live with segmentation noise.
     """
+    view, _, hom = augment.random_view(img, win, rng, augment.TRAINING)
     h, w = img.shape[:2]
-    c = np.array([[1, 0, -w / 2], [0, 1, -h / 2], [0, 0, 1]])
-    a, s = np.deg2rad(rng.uniform(-45, 45)), np.exp(rng.uniform(np.log(0.75), np.log(1.33)))
-    r = np.array([[s * np.cos(a), -s * np.sin(a), 0], [s * np.sin(a), s * np.cos(a), 0], [0, 0, 1]])
-    p = np.eye(3)
-    p[2, :2] = rng.uniform(-0.002, 0.002, 2)
-    hom = np.linalg.inv(c) @ p @ r @ c
-    out = cv2.warpPerspective(
-        img, hom, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )
     mk = cv2.warpPerspective(mask.astype(np.uint8), hom, (w, h), flags=cv2.INTER_NEAREST) > 0
-    out = out.astype(np.float32) * rng.uniform(0.7, 1.3) + rng.uniform(-20, 20)
-    out = 255 * (np.clip(out, 0, 255) / 255) ** rng.uniform(0.7, 1.4)
-    if rng.random() < 0.5:
-        out = cv2.GaussianBlur(out, (0, 0), rng.uniform(0.5, 1.5))
     ys, xs = np.nonzero(mk) if mk.any() else (np.array([h // 2]), np.array([w // 2]))
-    win = np.array([xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1], float)
-    view = np.clip(out, 0, 255).astype(np.uint8)
+    box = np.array([xs.min(), ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1], float)
     if segmenter is not None:
         cfg = cfg or TrackerConfig()
-        mk = segment_object(view, win, segmenter, cfg.color_bins, cfg.mask_likelihood, grey_image)
-    return view, mk, win, hom
+        mk = segment_object(view, box, segmenter, cfg.color_bins, cfg.mask_likelihood, grey_image)
+    return view, mk, box, hom
 
 
 def _hull_iou(p: np.ndarray, q: np.ndarray) -> float:
@@ -164,7 +152,7 @@ def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator, 
     for i in ids:
         crop, mask, win, grey_image = objects[i]
         a = prepare_inputs(crop, mask[None], win[None], cfg, grey_image)
-        img_b, mask_b, win_b, hom = random_view(crop, mask, rng, seg, cfg, grey_image)
+        img_b, mask_b, win_b, hom = random_view(crop, mask, win, rng, seg, cfg, grey_image)
         b = prepare_inputs(img_b, mask_b[None], win_b[None], cfg, grey_image)
         pa = a[0][0][a[1][0] > 0].numpy()
         mapped = cv2.perspectiveTransform(pa[None].astype(np.float64), hom)[0] if len(pa) else pa
@@ -199,9 +187,13 @@ def main() -> None:
         help="positive views keep the warped mask instead of being segmented again",
     )
     args = ap.parse_args()
+    with single_thread():
+        train(args)
+
+
+def train(args: argparse.Namespace) -> None:
+    """Collect the objects, train (one thread) and save the weights."""
     torch.manual_seed(args.seed)
-    torch.set_num_threads(1)
-    cv2.setNumThreads(1)
     rng = np.random.default_rng(args.seed)
     cfg = load_config("fusion")
     t0 = time.perf_counter()

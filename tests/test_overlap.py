@@ -24,12 +24,43 @@ def boxes(draw: st.DrawFn, n: int = 8) -> np.ndarray:
     return np.concatenate([xy, wh], axis=1)
 
 
+@st.composite
+def int_boxes(draw: st.DrawFn, n: int = 8) -> np.ndarray:
+    xy = draw(arrays(np.int64, (n, 2), elements=st.integers(-20, 20)))
+    wh = draw(arrays(np.int64, (n, 2), elements=st.integers(1, 15)))
+    return np.concatenate([xy, wh], axis=1).astype(np.float64)
+
+
+def _pixels(b: np.ndarray) -> np.ndarray:
+    """The unit cells of the grid [-20, 40)^2 that integer box ``b`` covers."""
+    grid = np.zeros((60, 60), bool)
+    x, y, w, h = (int(v) + 20 if i < 2 else int(v) for i, v in enumerate(b))
+    grid[y : y + h, x : x + w] = True
+    return grid
+
+
+@given(int_boxes(), int_boxes())
+def test_iou_of_integer_boxes_counts_pixels(a: np.ndarray, b: np.ndarray) -> None:
+    # brute force: intersection and union counted cell by cell on a pixel grid
+    ref = []
+    for p, q in zip(a, b, strict=True):
+        pa, pb = _pixels(p), _pixels(q)
+        ref.append((pa & pb).sum() / (pa | pb).sum())
+    np.testing.assert_allclose(box_iou(a, b), ref, rtol=0, atol=1e-12)
+
+
 @given(boxes(), boxes())
-def test_iou_symmetric_and_bounded(a: np.ndarray, b: np.ndarray) -> None:
-    ab, ba = box_iou(a, b), box_iou(b, a)
-    np.testing.assert_allclose(ab, ba, rtol=0, atol=1e-12)
-    assert ((ab >= 0) & (ab <= 1)).all()
-    np.testing.assert_allclose(box_iou(a, a), 1.0, atol=1e-9)
+def test_iou_matches_shapely_symmetric_one_and_zero(a: np.ndarray, b: np.ndarray) -> None:
+    ab = box_iou(a, b)
+    for i in range(len(a)):
+        p = box(a[i, 0], a[i, 1], a[i, 0] + a[i, 2], a[i, 1] + a[i, 3])
+        q = box(b[i, 0], b[i, 1], b[i, 0] + b[i, 2], b[i, 1] + b[i, 3])
+        assert abs(ab[i] - p.intersection(q).area / p.union(q).area) < 1e-9
+    np.testing.assert_array_equal(ab, box_iou(b, a))
+    np.testing.assert_allclose(box_iou(a, a), 1.0, rtol=0, atol=1e-9)
+    # b moved clear of a (right of its right edge): disjoint, IoU exactly 0
+    apart = b + np.c_[a[:, 0] + a[:, 2] - b[:, 0] + 1, np.zeros((len(b), 3))]
+    assert (box_iou(a, apart) == 0).all()
 
 
 @given(boxes(), boxes(), coord, coord)

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -42,12 +43,30 @@ def _seq(tmp_path: Path, n: int = 20) -> Sequence:
 
 
 def test_supervised_protocol(tmp_path: Path) -> None:
+    pause = 0.03  # seconds the tracker spends on every init and update
+
+    class Slow(_Scripted):
+        def init(self, frame: np.ndarray, box: tuple[float, float, float, float]) -> None:
+            time.sleep(pause)
+            super().init(frame, box)
+
+        def update(self, frame: np.ndarray) -> TrackResult:
+            time.sleep(pause)
+            return super().update(frame)
+
     seq = _seq(tmp_path)
-    traj, times = run_supervised(_Scripted(seq.boxes, {4}), seq)
+    traj, times = run_supervised(Slow(seq.boxes, {4}), seq)
     expected = [INIT, REGION, REGION, REGION, FAILURE, UNKNOWN, UNKNOWN, UNKNOWN, UNKNOWN, INIT]
     assert traj.codes[:10].tolist() == expected
     assert (traj.codes[10:] == REGION).all()
-    assert len(times) == 20 and (times >= 0).all()
+    tracked = traj.codes == REGION
+    np.testing.assert_array_equal(traj.regions[tracked], seq.boxes[tracked])
+    assert np.isnan(traj.regions[~tracked]).all()
+    # each frame's time is the tracker's time on that frame: the pause where it ran, and
+    # (much) less on the frames skipped after the failure, where it was not called
+    ran = traj.codes != UNKNOWN
+    assert len(times) == 20 and (times[ran] >= pause).all()
+    assert (times[~ran] < pause).all()
 
 
 def test_ope_run_on_real_sequence(otb_root: Path) -> None:

@@ -1,4 +1,6 @@
-"""The measurement scripts in scripts/ run (small settings; the figures go in the README)."""
+"""The measurement scripts in scripts/ run (small settings; the figures go in the README), and
+each prints one figure it computes, pinned here (they are seeded and deterministic; timing
+columns are never pinned)."""
 
 from __future__ import annotations
 
@@ -9,68 +11,75 @@ from pathlib import Path
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
-def _run(*args: str) -> str:
-    out = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=600)
+def _run(script: str, *args: str | Path) -> str:
+    cmd = [sys.executable, str(SCRIPTS / script), *map(str, args)]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr
     return out.stdout
 
 
 def test_bench_scoring() -> None:
-    out = _run(
-        str(SCRIPTS / "bench_scoring.py"),
-        "--sequences",
-        "5",
-        "--frames",
-        "50",
-        "--trackers",
-        "2",
-        "--repeats",
-        "1",
-    )
-    assert "| 5 seq x 50 frames x 2 trackers |" in out
+    sizes = ("--sequences", 5, "--frames", 50, "--trackers", 2, "--repeats", 1)
+    out = _run("bench_scoring.py", *sizes)
+    assert "| 5 seq x 50 frames x 2 trackers | 500 |" in out  # frames scored
+    # the score of the seeded random boxes (the times around it vary)
+    assert "(mean SR of tracker 0: 0.4794;" in out
 
 
 def test_bench_descriptors(otb_root: Path) -> None:
-    out = _run(
-        str(SCRIPTS / "bench_descriptors.py"),
-        str(otb_root),
-        *("--per-sequence", "2", "--warps", "1", "--sequences", "Crossing", "Car4", "David"),
-    )
+    seqs = ("--sequences", "Crossing", "Car4", "David")
+    out = _run("bench_descriptors.py", otb_root, "--per-sequence", 2, "--warps", 1, *seqs)
     assert "6 objects, 6 warped queries" in out
     # a figure the script computes (seeded warps): colour separates these three targets
     assert "| color (hand) | 0.852 ± 0.104 | 0.112 ± 0.096 | 0.740 | 1.000 |" in out
 
 
 def test_bench_published(published: Path) -> None:
-    out = _run(str(SCRIPTS / "bench_published.py"), str(published), "--repeats", "1")
+    out = _run("bench_published.py", published, "--repeats", 1)
     assert "AUC 0.5868, PR@20 0.7716" in out and "EAO 0.3355, A 0.5854, failures 63" in out
 
 
 def test_bench_salient_points(otb_root: Path) -> None:
-    out = _run(
-        str(SCRIPTS / "bench_salient_points.py"),
-        str(otb_root),
-        "--per-sequence",
-        "1",
-        "--warps",
-        "1",
-        *("--detectors", "gftt", "harris", "--sequences", "crossing", "car4", "david"),
-    )
+    seqs = ("--sequences", "crossing", "car4", "david")
+    dets = ("--detectors", "gftt", "harris")
+    out = _run("bench_salient_points.py", otb_root, "--per-sequence", 1, "--warps", 1, *dets, *seqs)
     assert "3 objects, 1 warps each" in out
     assert "| gftt | 0.771 |" in out and "| harris | 0.854 |" in out  # repeatability
 
 
 def test_bench_robustness(otb_root: Path) -> None:
+    run = ("--trackers", "tosd:color", "--perturbations", 2, "--workers", 1)
+    out = _run("bench_robustness.py", otb_root, *run, "--sequences", "Crossing")
+    assert "1 sequences; OPE and 2 perturbed starts (SRE)" in out
+    # OPE SR / PR@20, SRE means and range over the two perturbed starts
+    assert "| tosd:color | 0.617 | 1.000 | 0.622 | 1.000 | 0.614-0.631 |" in out
+
+
+def test_bench_tracking(otb_root: Path) -> None:
     out = _run(
-        str(SCRIPTS / "bench_robustness.py"),
-        str(otb_root),
+        "bench_tracking.py",
+        otb_root,
         "--trackers",
         "tosd:color",
-        "--perturbations",
-        "2",
+        "cv:KCF",
         "--sequences",
         "Crossing",
-        "--workers",
-        "1",
     )
-    assert "1 sequences; OPE and 2 perturbed starts (SRE)" in out and "| tosd:color |" in out
+    # SR / PR@20 of each tracker (the FPS beside them vary)
+    assert "| tosd:color | 0.617 | 1.000 |" in out and "| cv:KCF | 0.100 | 0.208 |" in out
+
+
+def test_bench_vot(vot_root: Path) -> None:
+    out = _run("bench_vot.py", vot_root, "--trackers", "tosd:color", "cv:KCF")
+    # accuracy, failures, robustness and EAO over the three sequences, built by the registry
+    assert "| tosd:color | 0.469 | 3 | 0.63 | 0.258 |" in out
+    assert "| cv:KCF | 0.337 | 20 | 4.20 | 0.033 |" in out
+
+
+def test_train_descriptors(tmp_path: Path) -> None:
+    weights = tmp_path / "w.pt"
+    out = _run("train_descriptors.py", "--steps", 1, "--batch", 4, "--out", weights)
+    assert out.startswith("166 objects; 113237 parameters;")
+    # the losses of the first (seeded) batch
+    assert "step    1  object-level 3.817  low-level 0.757 (hull 1-IoU 0.393, KL 0.704" in out
+    assert weights.stat().st_size > 100_000

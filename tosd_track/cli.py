@@ -8,6 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import TypeAlias
 
 from .errors import ConfigError, TosdError
 
@@ -123,9 +124,10 @@ def _workspace(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="tosd-track", description=__doc__)
-    sub = ap.add_subparsers(dest="command", required=True)
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+
+
+def _add_track(sub: Subparsers) -> None:
     tr = sub.add_parser(
         "track", help="track one object in a video, a frame folder or a sequence folder"
     )
@@ -141,6 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--quiet", action="store_true", help="no progress display")
     tr.set_defaults(func=_track)
 
+
+def _add_demo_trax_workspace(sub: Subparsers) -> None:
     de = sub.add_parser("demo", help="track a generated scene (no data needed) and write the video")
     de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     de.add_argument("--config", default="fusion", help="tracker configuration")
@@ -164,6 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     vw.set_defaults(func=_workspace)
 
+
+def _add_score(sub: Subparsers) -> None:
     sc = sub.add_parser(
         "score", help="score result files made elsewhere (pysot, got10k, VOT layouts)"
     )
@@ -178,6 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--summary", action="store_true", help="overall table only")
     sc.set_defaults(func=_score)
 
+
+def _add_bench(sub: Subparsers) -> None:
     be = sub.add_parser("bench", help="run trackers on an OTB or VOT dataset and report")
     be.add_argument(
         "kind", nargs="?", choices=["otb", "vot"], help="one-pass (otb) or supervised (vot)"
@@ -206,6 +214,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     be.add_argument("--summary", action="store_true", help="overall table only")
     be.set_defaults(func=_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="tosd-track", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+    for add in (_add_track, _add_demo_trax_workspace, _add_score, _add_bench):
+        add(sub)
     return ap
 
 
