@@ -20,6 +20,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -27,23 +28,30 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.augment import random_view
-from tosd_track.config import load_config
+from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import describe_masks
 from tosd_track.metrics.matching import matching_metrics
-from tosd_track.segmentation import SuperpixelSegmenter, segment_object
+from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
 from tosd_track.threads import single_thread
 from tosd_track.tracking.geometry import is_grey, object_crop
 
 
-def _describe(img: np.ndarray, window: np.ndarray, cfg, seg, grey_image: bool, net=None):  # type: ignore[no-untyped-def]
+def _describe(
+    img: np.ndarray,
+    window: np.ndarray,
+    cfg: TrackerConfig,
+    seg: Segmenter,
+    grey_image: bool,
+    net: TOSDNet | None = None,
+) -> dict[str, Any]:
     """Hand-crafted descriptors, and the learned ones too when ``net`` is given."""
     idx = hsv_bin_index(img, cfg.color_bins, grey_image)
     masks = segment_object(img, window, seg, cfg.color_bins, cfg.mask_likelihood, grey_image)[None]
-    grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
-    out = {"hand": describe_masks(grey, idx, masks, window[None], cfg, grey_image)}
+    grey = np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+    out: dict[str, Any] = {"hand": describe_masks(grey, idx, masks, window[None], cfg, grey_image)}
     if net is not None:
         import torch
 

@@ -14,6 +14,7 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,13 @@ def best(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return min(times), out
 
 
+def _result(folder: Path, name: str) -> Path:
+    path = find_result_file(folder, name)
+    if path is None:
+        raise SystemExit(f"no result file for {name} in {folder}")
+    return path
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("published", type=Path)
@@ -44,9 +52,7 @@ def main() -> None:
     rows = []
     t_load, otb = best(lambda: load_pysot_json(pub / "OTB100.json"), r)
     folder = pub / "results/OTB100/SiamFC"
-    t_read, preds = best(
-        lambda: [read_otb_result(find_result_file(folder, s.name)) for s in otb], r
-    )  # type: ignore[arg-type]
+    t_read, preds = best(lambda: [read_otb_result(_result(folder, q.name)) for q in otb], r)
     t_score, s = best(lambda: evaluate_ope(preds, [q.boxes for q in otb], [q.name for q in otb]), r)
     rows.append(
         ("OTB100, SiamFC (OPE)", t_load, t_read, t_score, f"AUC {s.sr:.4f}, PR@20 {s.pr:.4f}")
@@ -56,19 +62,12 @@ def main() -> None:
     t_read, runs = best(
         lambda: [[read_vot_result(p) for p in find_vot_results(folder, q.name)] for q in vot], r
     )
+    regions, sizes, names = [q.regions for q in vot], [q.size for q in vot], [q.name for q in vot]
     for conv in ("vot", "pysot"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            t_score, v = best(
-                lambda c=conv: evaluate_vot(
-                    runs,
-                    [q.regions for q in vot],
-                    [q.size for q in vot],
-                    [q.name for q in vot],
-                    convention=c,
-                ),
-                r,
-            )
+            score = partial(evaluate_vot, runs, regions, sizes, names, convention=conv)
+            t_score, v = best(score, r)
         rows.append(
             (
                 f"VOT2018, siamban ({conv} convention)",

@@ -27,6 +27,7 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -47,7 +48,9 @@ from tosd_track.tracker import Tracker
 from tosd_track.tracking.geometry import is_grey, object_crop
 
 
-def _repeatability(p: np.ndarray, q: np.ndarray, hom: np.ndarray, shape) -> float | None:  # type: ignore[no-untyped-def]
+def _repeatability(
+    p: np.ndarray, q: np.ndarray, hom: np.ndarray, shape: tuple[int, ...]
+) -> float | None:
     """Share of points ``p`` (mapped by ``hom``, those landing in the image) near a point of ``q``."""
     if len(p) == 0 or len(q) == 0:
         return None
@@ -119,19 +122,19 @@ def study(args: argparse.Namespace) -> None:
                 dq, wq = shape_of(wg, wm, det)
                 queries.append(dq)
                 owner.append(n)
-                r = _repeatability(inner, wq, hom, wg.shape)
-                if r is not None:
-                    rep.append(r)
-        m = matching_metrics(
+                share = _repeatability(inner, wq, hom, wg.shape)
+                if share is not None:
+                    rep.append(share)
+        score = matching_metrics(
             np.stack(gallery), np.stack(queries), np.array(owner), np.array(seq_of)
         )
-        row = {
+        row: dict[str, Any] = {
             "detector": det,
             "repeat": float(np.mean(rep)),
             "ms": 1000 * statistics.median(times),
-            "gap": m.gap,
-            "r1": m.recall[1],
-            "auc": m.auc,
+            "gap": score.gap,
+            "r1": score.recall[1],
+            "auc": score.auc,
         }
         if args.track:
             cfg = dataclasses.replace(base, salient_detector=det, name=f"fusion-{det}")

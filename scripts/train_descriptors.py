@@ -81,10 +81,8 @@ def collect_objects(vot_root: Path | None, px: int, rng: np.random.Generator) ->
     objects = []
     for name in SKIMAGE:
         img = getattr(data, name)()
-        img = cv2.cvtColor(
-            img[..., :3] if img.ndim == 3 else np.stack([img] * 3, -1).astype(np.uint8),
-            cv2.COLOR_RGB2BGR,
-        )
+        rgb = img[..., :3] if img.ndim == 3 else np.stack([img] * 3, -1).astype(np.uint8)
+        img = np.asarray(cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), dtype=np.uint8)  # all uint8
         grey_image = is_grey(img)
         size = max(min(img.shape[:2]) // 6, 16)
         labels = SuperpixelSegmenter(size, iterations=4).segment(img)
@@ -145,7 +143,13 @@ def _hull_iou(p: np.ndarray, q: np.ndarray) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator, seg=None):  # type: ignore[no-untyped-def]
+def batch(
+    objects: list[tuple],
+    ids: np.ndarray,
+    cfg: TrackerConfig,
+    rng: np.random.Generator,
+    seg: Segmenter | None = None,
+) -> tuple[list[torch.Tensor], list[torch.Tensor], list[torch.Tensor], np.ndarray]:
     from tosd_track.descriptors.shape import salient_points
 
     anchors, positives, matched, low = [], [], [], []
@@ -157,7 +161,8 @@ def batch(objects: list[tuple], ids: np.ndarray, cfg, rng: np.random.Generator, 
         pa = a[0][0][a[1][0] > 0].numpy()
         mapped = cv2.perspectiveTransform(pa[None].astype(np.float64), hom)[0] if len(pa) else pa
         m = prepare_inputs(img_b, mask_b[None], win_b[None], cfg, grey_image, points=[mapped])
-        qb, _ = salient_points(cv2.cvtColor(img_b, cv2.COLOR_BGR2GRAY), mask_b, cfg.shape_points)
+        grey_b = np.asarray(cv2.cvtColor(img_b, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+        qb, _ = salient_points(grey_b, mask_b, cfg.shape_points)
         ha, hb = a[3][0].numpy() ** 2 + 1e-6, b[3][0].numpy() ** 2 + 1e-6  # back to probabilities
         kl = float(np.sum(ha / ha.sum() * np.log((ha / ha.sum()) / (hb / hb.sum()))))
         low.append((_hull_iou(mapped, qb), kl))

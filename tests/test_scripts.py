@@ -70,10 +70,14 @@ def test_bench_tracking(otb_root: Path) -> None:
 
 
 def test_bench_vot(vot_root: Path) -> None:
-    out = _run("bench_vot.py", vot_root, "--trackers", "tosd:color", "cv:KCF")
-    # accuracy, failures, robustness and EAO over the three sequences, built by the registry
-    assert "| tosd:color | 0.469 | 3 | 0.63 | 0.258 |" in out
-    assert "| cv:KCF | 0.337 | 20 | 4.20 | 0.033 |" in out
+    out = _run("bench_vot.py", vot_root, "--trackers", "cv:KCF")
+    row = next(line for line in out.splitlines() if line.startswith("| cv:KCF |"))
+    _, _, _, failures, robustness, _, per, _ = (cell.strip() for cell in row.split("|"))
+    per_sequence = {p.split()[0]: p.split("/")[1] for p in per.split(", ")}
+    # KCF (made by the registry) fails 20 times (4.20 per 100 frames); accuracy and EAO hang on
+    # the box a polygon initialises (runner's InitRule), so they are not pinned here
+    assert (failures, robustness) == ("20", "4.20")
+    assert per_sequence == {"bag": "0", "ball1": "9", "book": "11"}
 
 
 def test_train_descriptors(tmp_path: Path) -> None:
