@@ -45,3 +45,24 @@ def test_close_to_exact_areas_for_large_regions(convention: str) -> None:
     pred = np.c_[c - 50 + rng.normal(0, 10, (n, 2)), np.full((n, 2), 100.0)]
     diff = raster_overlap(pred, gt, (500, 500), convention) - region_overlap(pred, gt, (500, 500))
     assert np.abs(diff).max() < 0.02  # a pixel's worth on objects ~100 px across
+
+
+def test_raster_rules_hold_the_conventions_differences() -> None:
+    from tosd_track.metrics.raster import RASTER_RULES, PysotRaster, VOTRaster
+
+    vot, pys = RASTER_RULES["vot"], RASTER_RULES["pysot"]
+    assert isinstance(vot, VOTRaster) and isinstance(pys, PysotRaster)
+    assert vot.flat_edges_give_nodes and not pys.flat_edges_give_nodes
+    assert pys.equal_nodes_empty and not vot.equal_nodes_empty
+    # fill loop on a row whose nodes are [5, 5, 8]: the toolkit stops past the window (vot) or
+    # skips the equal node first (pysot)
+    one = np.array([True])
+    a, b, i, n, w = (np.array([v]) for v in (5, 5, 0, 3, 4))
+    assert [x.tolist() for x in vot.fill_step(one, a, b, i, n, w)] == [[True], [False]]
+    assert [x.tolist() for x in pys.fill_step(one, a, b, i, n, w)] == [[False], [True]]
+    # no pixels: 0 for vot, NaN (0 / 0) as region.c's float for pysot
+    assert vot.ratio(np.array([0.0]), np.array([0.0])).tolist() == [0.0]
+    r = pys.ratio(np.array([1.0]), np.array([3.0]))
+    assert r.dtype == np.float32 and np.isnan(pys.ratio(np.array([0.0]), np.array([0.0])))[0]
+    with pytest.raises(ValueError, match="unknown convention"):
+        raster_overlap([[0, 0, 1, 1]], [[0, 0, 1, 1]], (10, 10), "otb")  # type: ignore[arg-type]

@@ -177,3 +177,44 @@ def test_published_ocean_length_mismatches(published: Path) -> None:
     assert any("bag: 195 result lines for 196 ground-truth frames" in m for m in messages)
     assert any("fish1: 436 result lines for 366 ground-truth frames" in m for m in messages)
     assert set(vot.skipped) == {"bag", "fish1"} and len(vot.sequences) == 58
+
+
+def test_conventions_are_strategies() -> None:
+    from tosd_track.metrics.vot import (
+        CONVENTIONS,
+        PysotConvention,
+        VOTConvention,
+        scoring_convention,
+    )
+
+    assert isinstance(scoring_convention("vot"), VOTConvention)
+    assert isinstance(scoring_convention("pysot"), PysotConvention)
+    assert scoring_convention(CONVENTIONS["pysot"]) is CONVENTIONS["pysot"]
+    with pytest.raises(ValueError, match="unknown convention 'otb'"):
+        evaluate_vot([[_no_failure()]], [GT], [SIZE], convention="otb")  # type: ignore[arg-type]
+    vot, pys = CONVENTIONS["vot"], CONVENTIONS["pysot"]
+    # only the VOT toolkit refuses a sequence whose lengths differ
+    short = Trajectory(_no_failure().codes[:-1], _no_failure().regions[:-1])
+    assert vot.mismatch([short], 12) == "11 result lines for 12 ground-truth frames"
+    assert pys.mismatch([short], 12) is None
+    # the EAO window: [low, high] against pysot's one index off
+    curve = np.arange(10.0)
+    assert vot.eao_window(curve, (2, 4)).tolist() == [2, 3, 4]
+    assert pys.eao_window(curve, (2, 4)).tolist() == [1, 2, 3]
+    # the curve's first point: left as computed (vot), 1 (pysot)
+    a, b = curve.copy(), curve.copy()
+    vot.start_curve(a)
+    pys.start_curve(b)
+    assert a[0] == 0 and b[0] == 1
+    # fragments of one failure at frame 4, re-initialized at 9: [init, failure) against
+    # [start, failure + 5], the latter weighted by its frames within the ground truth
+    ov = np.linspace(0.1, 1.2, 12)
+    f = VOTConvention.fragments(_one_failure(), ov)
+    assert [len(x) for x in f.overlaps] == [4, 3] and f.failed == [True, False]
+    g = PysotConvention.fragments(_one_failure(), ov, 12, 5)
+    assert [len(x) for x in g.overlaps] == [10, 3] and g.failed == [True, False]
+    assert g.weights == [1.0, 3 / (3 + 1e-16)]
+    # the same curve from a strategy as from its name
+    np.testing.assert_array_equal(
+        eao_curve(f.overlaps, f.failed, f.weights, vot), eao_curve(f.overlaps, f.failed, f.weights)
+    )

@@ -2,11 +2,27 @@
 
 from .ope import OPEScore, evaluate_ope, score_sequence
 from .overlap import box_iou, center_error, normalized_center_error, region_overlap
-from .vot import Trajectory, VOTScore, eao_curve, evaluate_vot
+from .raster import PysotRaster, RasterRules, VOTRaster, raster_overlap
+from .vot import (
+    PysotConvention,
+    ScoringConvention,
+    Trajectory,
+    VOTConvention,
+    VOTScore,
+    eao_curve,
+    evaluate_vot,
+    scoring_convention,
+)
 
 __all__ = [
     "OPEScore",
+    "PysotConvention",
+    "PysotRaster",
+    "RasterRules",
+    "ScoringConvention",
     "Trajectory",
+    "VOTConvention",
+    "VOTRaster",
     "VOTScore",
     "box_iou",
     "center_error",
@@ -14,6 +30,8 @@ __all__ = [
     "evaluate_ope",
     "evaluate_vot",
     "normalized_center_error",
+    "raster_overlap",
     "region_overlap",
     "score_sequence",
+    "scoring_convention",
 ]

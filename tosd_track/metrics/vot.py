@@ -25,14 +25,19 @@ In both, ``robustness`` is ``100 * failures / frames`` (what pysot prints as "Ro
 length-weighted mean number of failures per sequence, is ``failures_per_sequence``.
 Overlaps are counted in pixels as each toolkit rasterises regions (:mod:`.raster`), so the
 figures are the toolkits' own; ``overlap="exact"`` uses geometric areas instead.
+
+Each convention is one :class:`ScoringConvention` (:class:`VOTConvention`,
+:class:`PysotConvention`), chosen once from its name; :func:`evaluate_vot` is the same loop for
+both.
 """
 
 from __future__ import annotations
 
 import warnings
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,20 +47,28 @@ from .overlap import region_overlap
 from .raster import raster_overlap
 
 __all__ = [
+    "CONVENTIONS",
     "FAILURE",
     "INIT",
     "REGION",
     "UNKNOWN",
     "Convention",
+    "Fragments",
+    "PysotConvention",
+    "ScoringConvention",
+    "SequenceParts",
     "SequenceVOTScore",
     "Trajectory",
+    "VOTConvention",
     "VOTScore",
     "eao_curve",
     "evaluate_vot",
+    "scoring_convention",
 ]
 
 FloatArray = NDArray[np.float64]
 Convention = Literal["vot", "pysot"]
+Overlap = Literal["raster", "exact"]
 
 REGION = -1
 UNKNOWN = 0
@@ -143,6 +156,38 @@ class VOTScore:
         return 100.0 * self.failures / self.n_frames if self.n_frames else float("nan")
 
 
+@dataclass(eq=False)
+class Fragments:
+    """EAO fragments: overlaps from an initialization on, whether each ended in a failure (it
+    then counts 0 past its end), and its weight in the curve."""
+
+    overlaps: list[FloatArray] = field(default_factory=list)
+    failed: list[bool] = field(default_factory=list)
+    weights: list[float] = field(default_factory=list)
+
+    def extend(self, other: Fragments) -> None:
+        self.overlaps += other.overlaps
+        self.failed += other.failed
+        self.weights += other.weights
+
+
+@dataclass(frozen=True, eq=False)
+class SequenceParts:
+    """What a convention makes of one sequence's runs.
+
+    Attributes:
+        accuracy: the sequence's accuracy.
+        n_frames: the frames it counts for.
+        fragments: its EAO fragments.
+        frame_overlaps: per-frame overlaps the dataset's accuracy pools (pysot; else empty).
+    """
+
+    accuracy: float
+    n_frames: int
+    fragments: Fragments
+    frame_overlaps: FloatArray
+
+
 def _burnin_mask(codes: NDArray[np.int8], burnin: int) -> NDArray[np.bool_]:
     """True on the ``burnin`` frames starting at each initialization."""
     n = len(codes)
@@ -153,7 +198,8 @@ def _burnin_mask(codes: NDArray[np.int8], burnin: int) -> NDArray[np.bool_]:
     return np.cumsum(mark)[:n] > 0
 
 
-Overlap = Literal["raster", "exact"]
+def _truncated(traj: Trajectory, n: int) -> Trajectory:
+    return Trajectory(traj.codes[:n], traj.regions[:n])
 
 
 def _overlaps(
@@ -179,16 +225,204 @@ def _reaches(regions: FloatArray, limit: NDArray[np.float64]) -> NDArray[np.bool
         return (np.ceil(xs) > limit[:, 0]) | (np.ceil(ys) > limit[:, 1])
 
 
+class ScoringConvention(ABC):
+    """What one toolkit does its own way; :func:`evaluate_vot` runs the rest."""
+
+    name: ClassVar[Convention]
+
+    def mismatch(self, runs: Sequence[Trajectory], gt_len: int) -> str | None:
+        """Why a sequence whose runs and ground truth differ in length is not scored, or None."""
+        return None
+
+    def eao_overlaps(
+        self,
+        regions: FloatArray,
+        gts: FloatArray,
+        sizes: FloatArray,
+        overlaps: FloatArray,
+        overlap: Overlap,
+    ) -> FloatArray:
+        """The overlaps EAO uses, from ``overlaps`` (bounded by the image ``(w, h)``)."""
+        return overlaps
+
+    @abstractmethod
+    def sequence(
+        self,
+        runs: Sequence[Trajectory],
+        gt_len: int,
+        overlaps: Sequence[FloatArray],
+        eao_overlaps: Sequence[FloatArray],
+        burnin: int,
+        skipping: int,
+    ) -> SequenceParts:
+        """A sequence's accuracy and EAO fragments from its runs' per-frame overlaps."""
+
+    @abstractmethod
+    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
+        """The dataset's accuracy from its sequences'."""
+
+    @abstractmethod
+    def start_curve(self, curve: FloatArray) -> None:
+        """Set the EAO curve's first point, in place."""
+
+    @abstractmethod
+    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
+        """The part of the EAO curve averaged into the EAO score."""
+
+
+class VOTConvention(ScoringConvention):
+    """The official VOT toolkit (0.7.4; ``vot.analysis.supervised``)."""
+
+    name = "vot"
+
+    def mismatch(self, runs: Sequence[Trajectory], gt_len: int) -> str | None:
+        bad = [len(t) for t in runs if len(t) != gt_len]
+        return f"{bad[0]} result lines for {gt_len} ground-truth frames" if bad else None
+
+    def sequence(
+        self,
+        runs: Sequence[Trajectory],
+        gt_len: int,
+        overlaps: Sequence[FloatArray],
+        eao_overlaps: Sequence[FloatArray],
+        burnin: int,
+        skipping: int,
+    ) -> SequenceParts:
+        accs: list[float] = []
+        frags = Fragments()
+        for traj, ov in zip(runs, overlaps, strict=True):
+            t = _truncated(traj, gt_len)
+            keep = (t.codes == REGION) & ~_burnin_mask(t.codes, burnin) & np.isfinite(ov)
+            accs.append(float(ov[keep].mean()) if keep.any() else 0.0)
+            frags.extend(self.fragments(t, ov))
+        return SequenceParts(float(np.mean(accs)), gt_len, frags, np.zeros(0))
+
+    @staticmethod
+    def fragments(traj: Trajectory, overlaps: FloatArray) -> Fragments:
+        """``[init, failure)`` for each initialization, the last one to the end."""
+        ov = np.nan_to_num(overlaps, nan=0.0)  # the toolkit's overlap of a special region is 0
+        fails, inits = traj.failures, traj.inits
+        if len(fails) == 0:
+            return Fragments([ov], [False], [1.0])
+        frags = [ov[inits[i] : fails[i]] for i in range(min(len(fails), len(inits)))]
+        failed = [True] * len(frags)
+        if len(inits) > len(fails):
+            frags.append(ov[inits[-1] :])
+            failed.append(False)
+        return Fragments(frags, failed, [1.0] * len(frags))
+
+    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
+        """The sequences' accuracies weighted by their lengths."""
+        lengths = np.array([s.n_frames for s in parts], dtype=np.float64)
+        accs = np.array([s.accuracy for s in parts])
+        return float((accs * lengths).sum() / lengths.sum())
+
+    def start_curve(self, curve: FloatArray) -> None:
+        """Left as computed: the initialization frames' overlap, 0 (a special region)."""
+
+    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
+        low, high = interval
+        return curve[low : high + 1]
+
+
+class PysotConvention(ScoringConvention):
+    """The pysot toolkit."""
+
+    name = "pysot"
+
+    def eao_overlaps(
+        self,
+        regions: FloatArray,
+        gts: FloatArray,
+        sizes: FloatArray,
+        overlaps: FloatArray,
+        overlap: Overlap,
+    ) -> FloatArray:
+        """Bounded by ``(w - 1, h - 1)``: only the frames whose regions reach past it change."""
+        out = overlaps.copy()
+        reach = _reaches(regions, sizes - 1) | _reaches(gts, sizes - 1)
+        if reach.any():
+            out[reach] = _overlaps(regions[reach], gts[reach], sizes[reach] - 1, self.name, overlap)
+        return out
+
+    def sequence(
+        self,
+        runs: Sequence[Trajectory],
+        gt_len: int,
+        overlaps: Sequence[FloatArray],
+        eao_overlaps: Sequence[FloatArray],
+        burnin: int,
+        skipping: int,
+    ) -> SequenceParts:
+        seq_ov: list[FloatArray] = []
+        frags = Fragments()
+        for traj, ov, ov_eao in zip(runs, overlaps, eao_overlaps, strict=True):
+            ov_acc = ov.copy()
+            ov_acc[_burnin_mask(_truncated(traj, gt_len).codes, burnin)] = np.nan
+            seq_ov.append(ov_acc)
+            # failures beyond the ground truth still count (pysot reads every line)
+            f = self.fragments(traj, ov_eao, gt_len, skipping)
+            frags.extend(Fragments(f.overlaps, f.failed, [x / len(runs) for x in f.weights]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean_ov = np.nanmean(np.stack(seq_ov), axis=0)
+            acc = float(np.nanmean(mean_ov)) if np.isfinite(mean_ov).any() else 0.0
+        return SequenceParts(acc, len(mean_ov), frags, mean_ov)
+
+    @staticmethod
+    def fragments(traj: Trajectory, overlaps: FloatArray, gt_len: int, skipping: int) -> Fragments:
+        """``[start, failure + skipping]``, each start ``skipping`` frames after a failure."""
+        n = len(overlaps)
+        fails = traj.failures
+        if len(fails) == 0:
+            return Fragments([overlaps], [False], [1.0])
+        points = [0] + [int(f) + skipping for f in fails if f + skipping <= n]
+        out = Fragments()
+        for i, p in enumerate(points):
+            if i != len(points) - 1:
+                nxt = points[i + 1]
+                out.overlaps.append(overlaps[p : nxt + 1])
+                out.failed.append(True)
+                out.weights.append(len(range(p, min(nxt + 1, gt_len))) / (nxt - p + 1))
+            else:
+                out.overlaps.append(overlaps[p:])
+                out.failed.append(False)
+                out.weights.append((n - p) / (gt_len - p + 1e-16))
+        return out
+
+    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
+        """``nanmean`` over all sequences' frames pooled."""
+        allov = np.concatenate([s.frame_overlaps for s in parts])
+        return float(np.nanmean(allov)) if np.isfinite(allov).any() else 0.0
+
+    def start_curve(self, curve: FloatArray) -> None:
+        curve[0] = 1.0
+
+    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
+        low, high = interval
+        return curve[low - 1 : high]  # one index off
+
+
+CONVENTIONS: Mapping[str, ScoringConvention] = {"vot": VOTConvention(), "pysot": PysotConvention()}
+
+
+def scoring_convention(convention: Convention | ScoringConvention) -> ScoringConvention:
+    """The strategy of a convention name (a strategy is returned as is)."""
+    if isinstance(convention, ScoringConvention):
+        return convention
+    if convention not in CONVENTIONS:
+        raise ValueError(f"unknown convention {convention!r}: expected 'vot' or 'pysot'")
+    return CONVENTIONS[convention]
+
+
 def _batched_overlaps(
     pairs: Sequence[tuple[FloatArray, FloatArray, tuple[float, float]]],
-    convention: Convention,
+    conv: ScoringConvention,
     overlap: Overlap,
 ) -> tuple[list[FloatArray], list[FloatArray]]:
     """Overlaps of many (regions, ground truth, image size) pairs, one pass per region shape.
 
-    Returns the overlaps bounded by the image ``(w, h)`` and, for the pysot convention, its EAO
-    overlaps bounded by ``(w - 1, h - 1)``: that bound changes only the frames where a region
-    reaches past it, so only those are recomputed (for ``vot`` the second list is the first).
+    Returns the overlaps bounded by the image ``(w, h)`` and the convention's EAO overlaps.
     """
     out: list[FloatArray] = [np.zeros(0)] * len(pairs)
     out_eao: list[FloatArray] = [np.zeros(0)] * len(pairs)
@@ -201,15 +435,8 @@ def _batched_overlaps(
         sizes = np.concatenate(
             [np.tile(np.asarray(pairs[i][2], float), (len(pairs[i][0]), 1)) for i in members]
         )
-        ov = _overlaps(regions, gts, sizes, convention, overlap)
-        ov_eao = ov
-        if convention == "pysot":
-            ov_eao = ov.copy()
-            reach = _reaches(regions, sizes - 1) | _reaches(gts, sizes - 1)
-            if reach.any():
-                ov_eao[reach] = _overlaps(
-                    regions[reach], gts[reach], sizes[reach] - 1, convention, overlap
-                )
+        ov = _overlaps(regions, gts, sizes, conv.name, overlap)
+        ov_eao = conv.eao_overlaps(regions, gts, sizes, ov, overlap)
         ends = np.cumsum([len(pairs[i][0]) for i in members])[:-1]
         for i, part, part_eao in zip(
             members, np.split(ov, ends), np.split(ov_eao, ends), strict=True
@@ -222,7 +449,7 @@ def eao_curve(
     fragments: Sequence[FloatArray],
     failed: Sequence[bool],
     weights: Sequence[float],
-    convention: Convention = "vot",
+    convention: Convention | ScoringConvention = "vot",
 ) -> FloatArray:
     """Expected-average-overlap curve from fragments (overlaps from an initialization on).
 
@@ -230,6 +457,7 @@ def eao_curve(
     fragment's mean overlap over its frames ``1..L`` (frame 0 is the initialization), a failed
     fragment counting 0 after its end.
     """
+    conv = scoring_convention(convention)
     if not fragments:
         return np.zeros(0)
     length = max(len(f) for f in fragments)
@@ -248,50 +476,58 @@ def eao_curve(
     wm = w * mask
     with np.errstate(invalid="ignore", divide="ignore"):
         curve = (wm * means).sum(axis=0) / wm.sum(axis=0)
-    if convention == "pysot":
-        curve[0] = 1.0
+    conv.start_curve(curve)
     return curve
 
 
-def _eao_score(curve: FloatArray, interval: tuple[int, int], convention: Convention) -> float:
-    low, high = interval
-    part = curve[low : high + 1] if convention == "vot" else curve[low - 1 : high]
+def _eao(frags: Fragments, conv: ScoringConvention) -> FloatArray:
+    return eao_curve(frags.overlaps, frags.failed, frags.weights, conv)
+
+
+def _eao_score(curve: FloatArray, interval: tuple[int, int], conv: ScoringConvention) -> float:
+    part = conv.eao_window(curve, interval)
     part = part[np.isfinite(part)]
     return float(part.mean()) if len(part) else float("nan")
 
 
-def _fragments_vot(traj: Trajectory, overlaps: FloatArray) -> tuple[list[FloatArray], list[bool]]:
-    ov = np.nan_to_num(overlaps, nan=0.0)  # the toolkit's overlap of a special region is 0
-    fails, inits = traj.failures, traj.inits
-    if len(fails) == 0:
-        return [ov], [False]
-    frags = [ov[inits[i] : fails[i]] for i in range(min(len(fails), len(inits)))]
-    failed = [True] * len(frags)
-    if len(inits) > len(fails):
-        frags.append(ov[inits[-1] :])
-        failed.append(False)
-    return frags, failed
+@dataclass(frozen=True, eq=False)
+class _Sequence:
+    name: str
+    runs: Sequence[Trajectory]
+    gt: FloatArray
+    size: tuple[int, int]
+
+    def pairs(self) -> list[tuple[FloatArray, FloatArray, tuple[float, float]]]:
+        """Per run, its regions and the ground truth, cut to the shorter, and the image size."""
+        n = len(self.gt)
+        return [
+            (t.regions[: min(len(t), n)], self.gt[: min(len(t), n)], self.size) for t in self.runs
+        ]
 
 
-def _fragments_pysot(
-    traj: Trajectory, overlaps: FloatArray, gt_len: int, skipping: int
-) -> tuple[list[FloatArray], list[bool], list[float]]:
-    n = len(overlaps)
-    fails = traj.failures
-    if len(fails) == 0:
-        return [overlaps], [False], [1.0]
-    points = [0] + [int(f) + skipping for f in fails if f + skipping <= n]
-    frags, failed, weights = [], [], []
-    for i, p in enumerate(points):
-        if i != len(points) - 1:
-            frags.append(overlaps[p : points[i + 1] + 1])
-            failed.append(True)
-            weights.append(len(range(p, min(points[i + 1] + 1, gt_len))) / (points[i + 1] - p + 1))
-        else:
-            frags.append(overlaps[p:])
-            failed.append(False)
-            weights.append((n - p) / (gt_len - p + 1e-16))
-    return frags, failed, weights
+def _admit(
+    conv: ScoringConvention,
+    names: Sequence[str],
+    trajectories: Sequence[Sequence[Trajectory]],
+    ground_truth: Sequence[ArrayLike],
+    sizes: Sequence[tuple[int, int]],
+) -> tuple[list[_Sequence], dict[str, str]]:
+    """The sequences to score, and why the others are not (each warned of)."""
+    todo: list[_Sequence] = []
+    skipped: dict[str, str] = {}
+    for name, runs, gt_raw, size in zip(names, trajectories, ground_truth, sizes, strict=True):
+        gt = np.atleast_2d(np.asarray(gt_raw, dtype=np.float64))
+        if not runs:
+            skipped[name] = "no results"
+            continue
+        reason = conv.mismatch(runs, len(gt))
+        if reason is not None:
+            skipped[name] = reason
+            # stacklevel 3: the caller of evaluate_vot
+            warnings.warn(f"sequence {name}: {reason}; not scored", stacklevel=3)
+            continue
+        todo.append(_Sequence(name, runs, gt, size))
+    return todo, skipped
 
 
 def evaluate_vot(
@@ -321,105 +557,54 @@ def evaluate_vot(
         overlap: ``"raster"`` counts pixels exactly as the convention's toolkit does (its figures
             to the last digit); ``"exact"`` uses geometric areas.
     """
-    if convention not in ("vot", "pysot"):
-        raise ValueError(f"unknown convention {convention!r}: expected 'vot' or 'pysot'")
+    conv = scoring_convention(convention)
     names = list(names) if names is not None else [str(i) for i in range(len(ground_truth))]
-    seq_scores: dict[str, SequenceVOTScore] = {}
-    skipped: dict[str, str] = {}
-    all_frags: list[FloatArray] = []
-    all_failed: list[bool] = []
-    all_weights: list[float] = []
-    pooled: list[FloatArray] = []
-    pooled_len = 0
-    # which sequences are scored, and every run's overlaps in one batched pass
-    todo: list[tuple[str, Sequence[Trajectory], FloatArray, tuple[int, int]]] = []
-    for name, runs, gt_raw, size in zip(names, trajectories, ground_truth, sizes, strict=True):
-        gt = np.atleast_2d(np.asarray(gt_raw, dtype=np.float64))
-        if not runs:
-            skipped[name] = "no results"
-            continue
-        bad = [len(t) for t in runs if len(t) != len(gt)]
-        if bad and convention == "vot":
-            skipped[name] = f"{bad[0]} result lines for {len(gt)} ground-truth frames"
-            warnings.warn(f"sequence {name}: {skipped[name]}; not scored", stacklevel=2)
-            continue
-        todo.append((name, runs, gt, size))
-    pairs = [
-        (t.regions[: min(len(t), len(gt))], gt[: min(len(t), len(gt))], size)
-        for _, runs, gt, size in todo
-        for t in runs
-    ]
-    ov_ar, ov_eao_all = _batched_overlaps(pairs, convention, overlap)
-    ovs, ovs_eao = iter(ov_ar), iter(ov_eao_all)
-    for name, runs, gt, _ in todo:
-        accs, fails, seq_frags, seq_failed, seq_w, seq_ov = [], [], [], [], [], []
-        for traj in runs:
-            fails.append(len(traj.failures))
-            n = min(len(traj), len(gt))
-            t = Trajectory(traj.codes[:n], traj.regions[:n])
-            ov = next(ovs)
-            if convention == "vot":
-                keep = (t.codes == REGION) & ~_burnin_mask(t.codes, burnin) & np.isfinite(ov)
-                accs.append(float(ov[keep].mean()) if keep.any() else 0.0)
-                f, d = _fragments_vot(t, ov)
-                seq_frags += f
-                seq_failed += d
-                seq_w += [1.0] * len(f)
-            else:
-                ov_eao = next(ovs_eao)
-                ov_acc = ov.copy()
-                ov_acc[_burnin_mask(t.codes, burnin)] = np.nan
-                seq_ov.append(ov_acc)
-                # failures beyond the ground truth still count (pysot reads every line)
-                f, d, w = _fragments_pysot(traj, ov_eao, len(gt), skipping)
-                seq_frags += f
-                seq_failed += d
-                seq_w += [x / len(runs) for x in w]
-        if convention == "vot":
-            acc = float(np.mean(accs))
-            n_frames = len(gt)
-        else:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                mean_ov = np.nanmean(np.stack(seq_ov), axis=0)
-            pooled.append(mean_ov)
-            n_frames = len(mean_ov)
-            pooled_len += n_frames
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                acc = float(np.nanmean(mean_ov)) if np.isfinite(mean_ov).any() else 0.0
-        curve = eao_curve(seq_frags, seq_failed, seq_w, convention)
-        seq_scores[name] = SequenceVOTScore(
-            accuracy=acc,
-            failures=float(np.mean(fails)),
-            n_frames=n_frames,
-            eao=_eao_score(curve, interval, convention),
+    todo, skipped = _admit(conv, names, trajectories, ground_truth, sizes)
+    ovs, ovs_eao = _batched_overlaps([p for s in todo for p in s.pairs()], conv, overlap)
+    parts: dict[str, SequenceParts] = {}
+    scores: dict[str, SequenceVOTScore] = {}
+    k = 0
+    for s in todo:
+        m = len(s.runs)
+        seq = conv.sequence(s.runs, len(s.gt), ovs[k : k + m], ovs_eao[k : k + m], burnin, skipping)
+        k += m
+        parts[s.name] = seq
+        scores[s.name] = SequenceVOTScore(
+            accuracy=seq.accuracy,
+            failures=float(np.mean([len(t.failures) for t in s.runs])),
+            n_frames=seq.n_frames,
+            eao=_eao_score(_eao(seq.fragments, conv), interval, conv),
         )
-        all_frags += seq_frags
-        all_failed += seq_failed
-        all_weights += seq_w
-    if not seq_scores:
+    if not scores:
         raise ValueError(
             "no sequence could be scored: " + "; ".join(f"{k}: {v}" for k, v in skipped.items())
         )
-    lengths = np.array([s.n_frames for s in seq_scores.values()], dtype=np.float64)
-    fails_arr = np.array([s.failures for s in seq_scores.values()])
-    if convention == "vot":
-        accs_arr = np.array([s.accuracy for s in seq_scores.values()])
-        accuracy = float((accs_arr * lengths).sum() / lengths.sum())
-    else:
-        allov = np.concatenate(pooled)
-        accuracy = float(np.nanmean(allov)) if np.isfinite(allov).any() else 0.0
-    curve = eao_curve(all_frags, all_failed, all_weights, convention)
+    return _dataset_score(conv, parts, scores, skipped, interval)
+
+
+def _dataset_score(
+    conv: ScoringConvention,
+    parts: Mapping[str, SequenceParts],
+    scores: Mapping[str, SequenceVOTScore],
+    skipped: Mapping[str, str],
+    interval: tuple[int, int],
+) -> VOTScore:
+    """The dataset's figures from its sequences'."""
+    lengths = np.array([s.n_frames for s in scores.values()], dtype=np.float64)
+    fails = np.array([s.failures for s in scores.values()])
+    frags = Fragments()
+    for seq in parts.values():
+        frags.extend(seq.fragments)
+    curve = _eao(frags, conv)
     return VOTScore(
-        accuracy=accuracy,
-        failures=float(fails_arr.sum()),
+        accuracy=conv.accuracy(list(parts.values())),
+        failures=float(fails.sum()),
         n_frames=int(lengths.sum()),
-        eao=_eao_score(curve, interval, convention),
+        eao=_eao_score(curve, interval, conv),
         eao_curve=curve,
-        failures_per_sequence=float((fails_arr * lengths).sum() / lengths.sum()),
-        convention=convention,
+        failures_per_sequence=float((fails * lengths).sum() / lengths.sum()),
+        convention=conv.name,
         interval=interval,
-        sequences=seq_scores,
+        sequences=scores,
         skipped=skipped,
     )
