@@ -2,7 +2,15 @@
 
 Conventions: boxes are ``(x, y, w, h)`` float pixels, 0-based, taken as the datasets give them
 (see :mod:`tosd_track.regions`); frames are H x W x 3 uint8 BGR as OpenCV reads them.
+
+The tracker classes (:class:`Tracker`, :class:`TrackResult`, :class:`TrackerCV`) are imported
+on first use, so that ``import tosd_track`` (and ``tosd-track --help``) does not load OpenCV,
+scipy or torch.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 from .errors import (
     BoxError,
@@ -13,7 +21,10 @@ from .errors import (
     TosdError,
     TrackerStateError,
 )
-from .tracker import Tracker, TrackResult
+
+if TYPE_CHECKING:
+    from .opencv_api import TrackerCV
+    from .tracker import Tracker, TrackResult
 
 __version__ = "0.1.0"
 
@@ -26,6 +37,23 @@ __all__ = [
     "TosdError",
     "TrackResult",
     "Tracker",
+    "TrackerCV",
     "TrackerStateError",
     "__version__",
 ]
+
+_LAZY = {"Tracker": "tracker", "TrackResult": "tracker", "TrackerCV": "opencv_api"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -34,6 +34,7 @@ from .protocols import EvalProtocol, Kind, protocol_for
 from .registry import validate_tracker_name
 from .report import build_report, write_report
 from .results.otb import atomic_write_text
+from .runner import INIT_RULES, InitRule
 from .threads import single_thread
 
 __all__ = [
@@ -66,6 +67,9 @@ class BenchConfig:
         interval: VOT EAO interval.
         compare: folder of published results (pysot layout) added to the report as extra rows,
             every row then restricted to the sequences all rows have.
+        init: VOT: how a polygon becomes the initial box, ``"vot"`` (its bounding rectangle,
+            as the official VOT toolkit initialises a rectangle tracker) or ``"pysot"`` (pysot's
+            area-preserving box); see :data:`~tosd_track.runner.InitRule`.
     """
 
     kind: Kind
@@ -81,6 +85,7 @@ class BenchConfig:
     convention: Convention = "vot"
     interval: tuple[int, int] = (100, 356)
     compare: Path | None = None
+    init: InitRule = "vot"
 
     def __post_init__(self) -> None:
         protocol_for(self.kind)  # a known kind
@@ -88,8 +93,11 @@ class BenchConfig:
             raise ConfigError("no trackers to run")
         for t in self.trackers:
             validate_tracker_name(t)
-        if self.workers < 1 or self.repetitions < 1 or self.skip < 1:
-            raise ConfigError("workers, repetitions and skip must be >= 1")
+        for key in ("workers", "repetitions", "skip"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"{key} must be >= 1, got {getattr(self, key)!r}")
+        if self.init not in INIT_RULES:
+            raise ConfigError(f"init must be 'vot' or 'pysot', got {self.init!r}")
         if self.convention not in ("vot", "pysot"):
             raise ConfigError(f"convention must be 'vot' or 'pysot', got {self.convention!r}")
         if len(self.interval) != 2 or not 0 <= self.interval[0] < self.interval[1]:
@@ -106,6 +114,7 @@ class BenchConfig:
             interval=self.interval,
             skip=self.skip,
             repetitions=self.repetitions,
+            init=self.init,
         )
 
     @classmethod
@@ -384,6 +393,6 @@ def _report(
                 f"compared with {cfg.compare}: every row restricted to the {len(subset)} sequences all rows have"
             )
     name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
-    report = build_report(scored, name, failed)
+    report = build_report(scored, name, failed, init=getattr(protocol, "init", None))
     write_report(report, cfg.out, protocol)
     return report

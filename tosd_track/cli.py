@@ -10,22 +10,81 @@ import warnings
 from collections.abc import Sequence
 from typing import TypeAlias
 
+from . import __version__
 from .errors import ConfigError, TosdError
 
 __all__ = ["main"]
+
+_DESCRIPTION = """\
+Track one object through a video, a folder of frames or a sequence folder with TOSD object
+descriptors, and evaluate trackers on OTB (one-pass) and VOT (supervised) datasets.
+Input errors print one line and exit with status 2."""
+
+_EPILOG = """\
+examples:
+  tosd-track track ../shared/data/otb/Crossing --out out/crossing
+  tosd-track bench otb ../shared/data/otb --trackers tosd:fusion cv:CSRT --sequences Crossing
+  tosd-track score otb --results DIR --gt OTB100.json --out out/score-otb
+
+'tosd-track COMMAND --help' describes each command."""
+
+#: OpenCV peers of the registry (tosd_track.peers.opencv.OPENCV_TRACKERS, which imports cv2 and
+#: the tracker: too slow for --help); tests/test_newcomer.py keeps the two equal
+_CV_PEERS = ("CSRT", "KCF", "MOSSE", "MedianFlow", "MIL")
+
+
+def _configs() -> str:
+    from .config import available_configs  # the standard library only
+
+    return ", ".join(available_configs())
+
+
+def _config_help(what: str = "tracker configuration") -> str:
+    return f"{what}: {_configs()}, or a TOML path (default fusion)"
+
+
+def _trackers_help() -> str:
+    from .config import available_configs
+
+    tosd = ", ".join(f"tosd:{c}" for c in available_configs())
+    cv = ", ".join(f"cv:{n}" for n in _CV_PEERS)
+    return (
+        f"registry names: {tosd} (or tosd:path/to/config.toml); OpenCV peers {cv} "
+        "(default: tosd:fusion cv:CSRT)"
+    )
+
+
+def _bench_definitions() -> str:
+    from .config import CONFIG_DIR
+
+    return ", ".join(
+        f"configs/bench/{p.name}" for p in sorted((CONFIG_DIR / "bench").glob("*.toml"))
+    )
+
+
+def _at_least_one(text: str) -> int:
+    """argparse type: an int >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
 
 
 def _score(args: argparse.Namespace) -> int:
     from .evaluate import score
     from .protocols import protocol_for
 
+    out = args.out or os.path.join("out", f"score-{args.kind}")
     report = score(
         args.kind,
         args.results,
         data=args.data,
         gt=args.gt,
         convention=args.convention,
-        out=args.out,
+        out=out,
     )
     print(protocol_for(args.kind).table(report, per_sequence=not args.summary))
     for w in report["warnings"]:
@@ -35,8 +94,7 @@ def _score(args: argparse.Namespace) -> int:
             f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} sequences scored",
             file=sys.stderr,
         )
-    if args.out:
-        print(f"report written to {args.out}/report.json", file=sys.stderr)
+    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
     return 0
 
 
@@ -55,13 +113,17 @@ def _bench(args: argparse.Namespace) -> int:
         "repetitions": args.repetitions,
         "convention": args.convention,
         "compare": args.compare,
+        "init": args.init,
     }
     if args.config:
         cfg = BenchConfig.from_toml(args.config, **flags)
     else:
-        missing = [f"--{k}" if k != "kind" else "KIND" for k in ("kind", "data") if not flags[k]]
+        missing = [k.upper() for k in ("kind", "data") if not flags[k]]
         if missing:
-            raise ConfigError(f"bench needs {' and '.join(missing)} (or --config FILE)")
+            raise ConfigError(
+                f"bench needs {' and '.join(missing)}: tosd-track bench otb|vot DATA "
+                "[--trackers ...] (or tosd-track bench --config FILE)"
+            )
         cfg = BenchConfig.from_toml(None, **flags)
     executor = None
     if args.executor == "ray":
@@ -147,11 +209,11 @@ def _add_track(sub: Subparsers) -> None:
 def _add_demo_trax_workspace(sub: Subparsers) -> None:
     de = sub.add_parser("demo", help="track a generated scene (no data needed) and write the video")
     de.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
-    de.add_argument("--config", default="fusion", help="tracker configuration")
+    de.add_argument("--config", default="fusion", help=_config_help())
     de.set_defaults(func=_demo)
 
     tx = sub.add_parser("trax", help="serve the tracker over TraX (for the official VOT toolkit)")
-    tx.add_argument("--config", default="fusion", help="tracker configuration")
+    tx.add_argument("--config", default="fusion", help=_config_help())
     tx.add_argument(
         "--timeout", type=float, help="seconds to wait for each client message (default 60)"
     )
@@ -162,7 +224,9 @@ def _add_demo_trax_workspace(sub: Subparsers) -> None:
     )
     vw.add_argument("data", help="VOT dataset folder (list.txt, sequence folders)")
     vw.add_argument("workspace", help="workspace folder to create")
-    vw.add_argument("--config", default="fusion", help="tracker configuration the workspace runs")
+    vw.add_argument(
+        "--config", default="fusion", help=_config_help("tracker configuration the workspace runs")
+    )
     vw.add_argument(
         "--force", action="store_true", help="replace a workspace this command wrote before"
     )
@@ -179,7 +243,9 @@ def _add_score(sub: Subparsers) -> None:
     sc.add_argument(
         "--gt", help="pysot dataset JSON (OTB100.json, VOT2018.json...) as ground truth"
     )
-    sc.add_argument("--out", help="folder for report.json, report.md and plots")
+    sc.add_argument(
+        "--out", help="folder for report.json, report.md and plots (default out/score-KIND)"
+    )
     sc.add_argument("--convention", choices=["vot", "pysot"], default="vot", help="VOT definitions")
     sc.add_argument("--summary", action="store_true", help="overall table only")
     sc.set_defaults(func=_score)
@@ -190,19 +256,33 @@ def _add_bench(sub: Subparsers) -> None:
     be.add_argument(
         "kind", nargs="?", choices=["otb", "vot"], help="one-pass (otb) or supervised (vot)"
     )
-    be.add_argument("data", nargs="?", help="dataset folder (OTB or VOT layout)")
-    be.add_argument("--trackers", nargs="+", help="registry names, e.g. tosd:fusion cv:CSRT")
+    be.add_argument("data", nargs="?", metavar="DATA", help="dataset folder (OTB or VOT layout)")
+    be.add_argument("--trackers", nargs="+", metavar="NAME", help=_trackers_help())
     be.add_argument("--out", help="output folder (results, logs, report); default out/bench-KIND")
     be.add_argument("--gt", help="pysot dataset JSON as ground truth (frames through img_names)")
     be.add_argument("--sequences", nargs="+", help="run only these sequences")
-    be.add_argument("--workers", type=int, help="worker processes (default: the cores)")
+    be.add_argument(
+        "--workers", type=_at_least_one, metavar="N", help="worker processes (default: the cores)"
+    )
     be.add_argument(
         "--force", action="store_true", help="re-run sequences that already have results"
     )
-    be.add_argument("--repetitions", type=int, help="VOT runs per sequence (default 1)")
+    be.add_argument(
+        "--repetitions", type=_at_least_one, metavar="N", help="VOT runs per sequence (default 1)"
+    )
     be.add_argument("--convention", choices=["vot", "pysot"], help="VOT scoring convention")
+    be.add_argument(
+        "--init",
+        choices=["vot", "pysot"],
+        help="VOT: a polygon's initial box: its bounding rectangle as the VOT toolkit gives it "
+        "(vot, the default) or pysot's area-preserving box (pysot)",
+    )
     be.add_argument("--compare", help="published results (pysot layout) to add as rows")
-    be.add_argument("--config", help="benchmark definition file (configs/bench/*.toml)")
+    be.add_argument(
+        "--config",
+        metavar="FILE",
+        help=f"benchmark definition file (TOML, keys as the flags; e.g. {_bench_definitions()})",
+    )
     be.add_argument(
         "--executor",
         choices=["local", "ray"],
@@ -217,7 +297,13 @@ def _add_bench(sub: Subparsers) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="tosd-track", description=__doc__)
+    ap = argparse.ArgumentParser(
+        prog="tosd-track",
+        description=_DESCRIPTION,
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument("--version", action="version", version=f"tosd-track {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     for add in (_add_track, _add_demo_trax_workspace, _add_score, _add_bench):
         add(sub)

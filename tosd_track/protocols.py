@@ -27,7 +27,7 @@ from .errors import ConfigError, DatasetError, TosdError
 from .metrics.vot import Convention
 from .results.otb import read_otb_result, read_times, write_otb_result
 from .results.vot import read_vot_result, vot_result_path, write_vot_result
-from .runner import SingleTracker, run_ope, run_supervised
+from .runner import INIT_RULES, InitRule, SingleTracker, run_ope, run_supervised
 from .scoring import (
     OTB_LAYOUT,
     VOT_LAYOUT,
@@ -172,7 +172,9 @@ class OnePass(EvalProtocol):
 class Supervised(EvalProtocol):
     """VOT2018's supervised protocol (failure at zero overlap, re-initialisation ``skip``
     frames later; burn-in 10 for accuracy), scored under ``convention`` with the EAO over
-    ``interval``."""
+    ``interval``. ``init`` is how a polygon becomes the box a tracker starts from: ``"vot"``,
+    its bounding rectangle, as the official VOT toolkit gives it to a rectangle tracker, or
+    ``"pysot"``, pysot's area-preserving box (:data:`~tosd_track.runner.InitRule`)."""
 
     kind: ClassVar[Kind] = "vot"
     layout: ClassVar[ResultLayout] = VOT_LAYOUT
@@ -180,10 +182,13 @@ class Supervised(EvalProtocol):
     interval: tuple[int, int] = (100, 356)
     skip: int = 5
     repetitions: int = 1
+    init: InitRule = "vot"
 
     def __post_init__(self) -> None:
         if self.convention not in ("vot", "pysot"):
             raise ConfigError(f"convention must be 'vot' or 'pysot', got {self.convention!r}")
+        if self.init not in INIT_RULES:
+            raise ConfigError(f"init must be 'vot' or 'pysot', got {self.init!r}")
 
     def _load_folder(self, data: str | Path) -> list[Sequence]:
         return load_vot(data)
@@ -192,7 +197,7 @@ class Supervised(EvalProtocol):
         return vot_result_path(tracker_dir, seq.name, repetition)
 
     def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
-        traj, times = run_supervised(tracker, seq, skip=self.skip)
+        traj, times = run_supervised(tracker, seq, skip=self.skip, init=self.init)
         write_vot_result(tracker_dir, seq.name, traj, times, repetition)
         return Run(len(times), float(times.sum()))
 
@@ -223,7 +228,8 @@ _PROTOCOLS: dict[str, type[OnePass] | type[Supervised]] = {"otb": OnePass, "vot"
 
 def protocol_for(kind: str, **options: Any) -> EvalProtocol:
     """The protocol of ``kind`` (``"otb"`` or ``"vot"``); ``options`` are a supervised run's
-    ``convention``, ``interval``, ``skip`` and ``repetitions`` (ignored for one-pass)."""
+    ``convention``, ``interval``, ``skip``, ``repetitions`` and ``init`` (ignored for
+    one-pass)."""
     if kind not in _PROTOCOLS:
         raise ConfigError(f"benchmark kind must be 'otb' or 'vot', got {kind!r}")
     return _PROTOCOLS[kind].from_options(**options)

@@ -7,7 +7,7 @@
      "convention": "got10k" | "vot" | "pysot", "dataset": {"name", "sequences"},
      "trackers": {NAME: {<figures>, "sequences": {SEQ: {<figures>}}, "attributes": {...},
                          "sequences_scored", "missing": [SEQ], "not_scored": {SEQ: why}}},
-     "warnings": [str]}
+     "warnings": [str], "init": "vot" | "pysot" (bench vot only)}
 
 One-pass figures: ``sr`` (success AUC), ``pr`` (precision at 20 px), ``norm_pr`` (normalized
 precision at 0.2), ``sr50``, ``fps`` (or null), ``success_curve`` (21 values),
@@ -83,9 +83,11 @@ def build_report(
     scored: ScoredSet,
     dataset_name: str,
     failed: Mapping[str, Mapping[str, str]] | None = None,
+    init: str | None = None,
 ) -> dict[str, Any]:
     """The report dictionary of a :class:`~tosd_track.scoring.ScoredSet` (see the module doc);
-    ``failed`` (tracker -> sequence -> why) names the runs that failed in ``bench``."""
+    ``failed`` (tracker -> sequence -> why) names the runs that failed in ``bench``; ``init``
+    (``bench vot``) how the runs turned polygons into initial boxes."""
     failed = failed or {}
     trackers: dict[str, Any] = {}
     for name, score in scored.scores.items():
@@ -126,7 +128,7 @@ def build_report(
         if t not in trackers:
             notes.append(f"{t}: failed on every sequence")
         notes += [f"{t} failed on {q}: {why}" for q, why in seqs.items()]
-    return {
+    report: dict[str, Any] = {
         "schema": REPORT_SCHEMA,
         "version": REPORT_VERSION,
         "tosd_track": __version__,
@@ -136,6 +138,9 @@ def build_report(
         "trackers": trackers,
         "warnings": notes,
     }
+    if init is not None:
+        report["init"] = init
+    return report
 
 
 def _fmt(v: float | None, digits: int = 4) -> str:

@@ -22,7 +22,7 @@ import time
 from collections.abc import Generator, Iterable, Iterator
 from contextlib import closing
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,10 +30,12 @@ from numpy.typing import NDArray
 from .datasets import Sequence
 from .metrics.raster import raster_overlap
 from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
-from .regions import polygons_to_boxes_area
+from .regions import polygons_to_boxes_area, polygons_to_boxes_minmax
 
 __all__ = [
+    "INIT_RULES",
     "SRE_PERTURBATIONS",
+    "InitRule",
     "OnePassSchedule",
     "Schedule",
     "SingleTracker",
@@ -46,6 +48,13 @@ __all__ = [
 ]
 
 Box = tuple[float, float, float, float]
+
+#: How a supervised run turns a VOT polygon into the box a rectangle tracker starts from:
+#: ``"vot"``, the polygon's bounding rectangle (min-max of its points), as the official VOT
+#: toolkit converts it (vot-toolkit 0.7.4, ``Polygon.convert(RegionType.RECTANGLE)``), or
+#: ``"pysot"``, pysot's area-preserving box (:func:`~tosd_track.regions.polygons_to_boxes_area`).
+InitRule = Literal["vot", "pysot"]
+INIT_RULES: tuple[InitRule, ...] = ("vot", "pysot")
 
 
 class SingleTracker(Protocol):
@@ -161,11 +170,14 @@ class OnePassSchedule:
 class SupervisedSchedule:
     """VOT's supervised protocol: a frame with zero overlap (the toolkit's own pixel overlap;
     NaN, an unknown truth, is no failure) is a failure; the tracker is re-initialised ``skip``
-    frames later, or on the first frame after that with a known ground truth. The codes and
-    regions of the run build up in :attr:`trajectory`."""
+    frames later, or on the first frame after that with a known ground truth. A polygon
+    becomes the initial box by ``init`` (:data:`InitRule`: the VOT toolkit's bounding rectangle
+    by default). The codes and regions of the run build up in :attr:`trajectory`."""
 
-    def __init__(self, seq: Sequence, skip: int = 5) -> None:
-        self.seq, self.skip = seq, skip
+    def __init__(self, seq: Sequence, skip: int = 5, init: InitRule = "vot") -> None:
+        if init not in INIT_RULES:
+            raise ValueError(f"init must be 'vot' or 'pysot', got {init!r}")
+        self.seq, self.skip, self.init = seq, skip, init
         n = len(seq)
         self.trajectory = Trajectory(np.full(n, UNKNOWN, dtype=np.int8), np.full((n, 4), np.nan))
         self._next_init = 0
@@ -173,7 +185,7 @@ class SupervisedSchedule:
     def init_box(self, index: int) -> Box | None:
         if index < self._next_init:
             return None
-        box = _init_box(self.seq, index)
+        box = _init_box(self.seq, index, self.init)
         if box is not None:
             self.trajectory.codes[index] = INIT
         return box
@@ -250,9 +262,12 @@ def sre_init_boxes(
     return out
 
 
-def _init_box(seq: Sequence, i: int) -> tuple[float, float, float, float] | None:
+def _init_box(
+    seq: Sequence, i: int, init: InitRule = "vot"
+) -> tuple[float, float, float, float] | None:
     if seq.polygons is not None:
-        b = polygons_to_boxes_area(seq.polygons[i : i + 1])[0]
+        to_box = polygons_to_boxes_minmax if init == "vot" else polygons_to_boxes_area
+        b = to_box(seq.polygons[i : i + 1])[0]
     else:
         b = seq.boxes[i]
     if not np.isfinite(b).all() or b[2] <= 0 or b[3] <= 0:
@@ -261,10 +276,11 @@ def _init_box(seq: Sequence, i: int) -> tuple[float, float, float, float] | None
 
 
 def run_supervised(
-    tracker: SingleTracker, seq: Sequence, skip: int = 5
+    tracker: SingleTracker, seq: Sequence, skip: int = 5, init: InitRule = "vot"
 ) -> tuple[Trajectory, NDArray[np.float64]]:
-    """Supervised run with re-initialisation ``skip`` frames after each failure."""
-    schedule = SupervisedSchedule(seq, skip)
+    """Supervised run with re-initialisation ``skip`` frames after each failure, initialised
+    by ``init`` (:data:`InitRule`)."""
+    schedule = SupervisedSchedule(seq, skip, init)
     times = np.zeros(len(seq))
     with closing(_run_sequence(tracker, seq, schedule)) as steps:
         for step in steps:

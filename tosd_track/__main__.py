@@ -1,0 +1,8 @@
+"""``python -m tosd_track``: the ``tosd-track`` command."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
