@@ -52,7 +52,8 @@ def score(
     report["warnings"] = loading + report["warnings"]
     if out is not None:
         with output_folder(out) as folder:
-            write_report(report, folder, protocol)
+            dirs = {n: Path(results) / n for n in report["trackers"]}  # tracker_dirs' names
+            write_report(report, folder, protocol, sequences=sequences, results=dirs)
     return report
 
 

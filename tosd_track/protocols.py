@@ -167,6 +167,13 @@ class OnePass(EvalProtocol):
 
         return plot_ope(report, out)
 
+    def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
+        """The tracker's boxes ``(N, 4)`` ``x, y, w, h`` on ``seq`` (None: no result file);
+        an unreadable file is a :class:`~tosd_track.errors.ResultFormatError`."""
+        from .results.otb import find_result_file
+
+        path = find_result_file(tracker_dir, seq.name)
+        return None if path is None else read_otb_result(path)
 
 @dataclass(frozen=True)
 class Supervised(EvalProtocol):
@@ -222,6 +229,17 @@ class Supervised(EvalProtocol):
 
         return plot_eao(report, out)
 
+    def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
+        """The first run's boxes ``(N, 4)`` on ``seq`` (polygons as their min-max boxes, NaN on
+        frames with a code), or None with no result file."""
+        from .regions import polygons_to_boxes_minmax
+        from .results.vot import find_vot_results
+
+        files = find_vot_results(tracker_dir, seq.name)
+        if not files:
+            return None
+        regions = read_vot_result(files[0]).regions
+        return regions if regions.shape[1] == 4 else polygons_to_boxes_minmax(regions)
 
 _PROTOCOLS: dict[str, type[OnePass] | type[Supervised]] = {"otb": OnePass, "vot": Supervised}
 
