@@ -175,6 +175,7 @@ class OnePass(EvalProtocol):
         path = find_result_file(tracker_dir, seq.name)
         return None if path is None else read_otb_result(path)
 
+
 @dataclass(frozen=True)
 class Supervised(EvalProtocol):
     """VOT2018's supervised protocol (failure at zero overlap, re-initialisation ``skip``
@@ -240,6 +241,7 @@ class Supervised(EvalProtocol):
             return None
         regions = read_vot_result(files[0]).regions
         return regions if regions.shape[1] == 4 else polygons_to_boxes_minmax(regions)
+
 
 _PROTOCOLS: dict[str, type[OnePass] | type[Supervised]] = {"otb": OnePass, "vot": Supervised}
 
