@@ -69,7 +69,7 @@ def test_track_frame_folder_video_and_sequence(tmp_path: Path) -> None:
     )
     assert out.returncode == 0, out.stderr
     rows = (tmp_path / "o1/frames.csv").read_text().splitlines()
-    assert rows[0] == "frame,x,y,w,h,score,lost" and len(rows) == 13
+    assert rows[0] == "frame,x,y,w,h,score,lost,iou" and len(rows) == 13
     assert (tmp_path / "o1/frames.mp4").stat().st_size > 0
     assert len((tmp_path / "o1/frames.txt").read_text().splitlines()) == 12
     # a video file (written with OpenCV) and an OTB sequence folder with its own first box

@@ -30,11 +30,13 @@ from .errors import ConfigError
 from .metrics.vot import Convention
 from .outputs import output_folder
 from .pool import WorkerDied, WorkerPool
+from .progress import Progress
 from .protocols import EvalProtocol, Kind, protocol_for
 from .registry import validate_tracker_name
 from .report import build_report, write_report
 from .results.otb import atomic_write_text
 from .runner import INIT_RULES, InitRule
+from .scoring import frames_per_second
 from .threads import single_thread
 
 __all__ = [
@@ -298,11 +300,15 @@ def _sigterm_as_interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr)
+
+
 def run_benchmark(
     cfg: BenchConfig, executor: Executor | None = None, log: Any = None
 ) -> dict[str, Any]:
     """Run the benchmark, write ``<out>/report.json`` (and tables, plots); return the report."""
-    say = log or (lambda m: print(m, file=sys.stderr))
+    say = log or _to_stderr
     protocol = cfg.protocol
     sequences = select_sequences(protocol.load(cfg.data, cfg.gt), cfg.sequences)
     tasks = [
@@ -338,19 +344,34 @@ def _run_locked(
     failed: dict[str, dict[str, str]] = {}
     old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     results = (executor or LocalExecutor(cfg.workers)).run(todo)
+    # one bar over the frames of all runs (on a terminal, when printing to stderr), the
+    # per-run lines above it
+    lengths = {t.sequence.name: len(t.sequence) for t in todo}
+    bar = Progress(
+        sum(len(t.sequence) for t in todo),
+        f"bench {cfg.kind} [0/{len(todo)} runs]",
+        enabled=None if say is _to_stderr else False,
+    )
     try:
         done = 0
         for res in results:
             done += 1
+            n = lengths.get(res.sequence, res.frames)
             if res.ok:
-                fps = res.frames / res.tracker_seconds if res.tracker_seconds else float("nan")
-                say(
-                    f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: {res.frames} frames, {fps:.0f} fps"
-                )
+                fps = frames_per_second(res.frames, res.tracker_seconds)
+                line = f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: {res.frames} frames, {fps:.0f} fps"
+                bar.update(n, seconds=res.tracker_seconds, frames=res.frames)
             else:
                 failed.setdefault(res.tracker, {})[res.sequence] = res.message
-                say(f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: FAILED {res.message}")
+                line = f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: FAILED {res.message}"
+                bar.update(n, frames=0)
+            bar.set_label(f"bench {cfg.kind} [{done}/{len(todo)} runs]")
+            if bar.enabled:
+                bar.write(line)
+            else:
+                say(line)
     finally:
+        bar.close()
         # stops the workers at once on Ctrl-C / SIGTERM (a generator's own finally would wait
         # for the garbage collector when the interrupt arrives outside it)
         close = getattr(results, "close", None)
@@ -372,7 +393,6 @@ def _report(
 
     protocol = cfg.protocol
     folders = {tracker_folder(t): t for t in cfg.trackers}
-    dirs = {t: cfg.out / "results" / f for f, t in folders.items()}  # for the page's thumbnails
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scored = protocol.score(cfg.out / "results", sequences, folders)
@@ -390,11 +410,10 @@ def _report(
                 key = n if n not in scored.scores else f"{n} (published)"
                 scored.scores[key] = extra.scores[n]
                 scored.fps[key] = extra.fps.get(n, {})
-                dirs[key] = cfg.compare / n
             scored.warnings.append(
                 f"compared with {cfg.compare}: every row restricted to the {len(subset)} sequences all rows have"
             )
     name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
     report = build_report(scored, name, failed, init=getattr(protocol, "init", None))
-    write_report(report, cfg.out, protocol, sequences=sequences, results=dirs)
+    write_report(report, cfg.out, protocol)
     return report

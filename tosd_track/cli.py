@@ -152,11 +152,21 @@ def _track(args: argparse.Namespace) -> int:
         out=args.out,
         video=not args.no_video,
         progress=not args.quiet,
+        max_frames=args.max_frames,
     )
     print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
+    if res.sr is not None and res.pr is not None:
+        print(f"against the ground truth: SR {res.sr:.3f} (success AUC), PR@20 {res.pr:.3f}")
     print(f"boxes: {res.csv} and {res.otb}")
     if res.video:
         print(f"video: {res.video}")
+    if res.interrupted:
+        print(
+            f"tosd-track: interrupted; the outputs hold the {res.frames} frames tracked",
+            file=sys.stderr,
+        )
+        # Ctrl-C is how a live source ends; a file's outputs cover only part of it
+        return 0 if res.live else 130
     return 0
 
 
@@ -191,19 +201,51 @@ Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 
 def _add_track(sub: Subparsers) -> None:
     tr = sub.add_parser(
-        "track", help="track one object in a video, a frame folder or a sequence folder"
+        "track",
+        help="track one object in a video, a frame folder, a sequence folder, a camera or a stream",
     )
-    tr.add_argument("input", help="video file, folder of frames, or OTB/VOT sequence folder")
     tr.add_argument(
-        "--box", help="initial box x,y,w,h in pixels (default: a sequence's first ground truth)"
+        "input",
+        help="video file, folder of frames, OTB/VOT sequence folder, camera index (0) or stream "
+        "URL (http://, https://, rtsp://, file://)",
+    )
+    tr.add_argument(
+        "--box",
+        help="initial box x,y,w,h in pixels (default: a sequence's first ground truth; "
+        "required for a camera or a stream)",
     )
     tr.add_argument(
         "--config", default="fusion", help="tracker configuration (name in configs/ or a TOML path)"
     )
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
+    tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
-    tr.add_argument("--quiet", action="store_true", help="no progress display")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_track)
+    tr.epilog = (
+        "Ctrl-C ends the run after the current frame and writes the outputs for the frames "
+        "tracked (exit 0 for a camera or a stream, 130 otherwise); a second Ctrl-C aborts."
+    )
+
+
+def _box_values_joined(argv: Sequence[str]) -> list[str]:
+    """``--box -5,10,20,20`` as ``--box=-5,10,20,20``: argparse takes a value that starts with
+    '-' (a negative x) for an option and refuses it."""
+    out: list[str] = []
+    it = iter(argv)
+    for arg in it:
+        if arg == "--":
+            out += [arg, *it]
+            break
+        if arg == "--box":
+            value = next(it, None)
+            if value is not None and value.startswith("-") and value != "--":
+                out.append(f"--box={value}")
+                continue
+            out += [arg] if value is None else [arg, value]
+            continue
+        out.append(arg)
+    return out
 
 
 def _add_demo_trax_workspace(sub: Subparsers) -> None:
@@ -313,7 +355,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     # FFmpeg would print its own complaint about a bad video beside ours; keep to one line
     os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_box_values_joined(sys.argv[1:] if argv is None else argv))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always")

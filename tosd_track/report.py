@@ -14,6 +14,12 @@ precision at 0.2), ``sr50``, ``fps`` (or null), ``success_curve`` (21 values),
 ``precision_curve`` (51), ``norm_precision_curve`` (51), ``n_frames``. VOT figures: ``eao``,
 ``accuracy``, ``robustness`` (100 x failures / frames), ``failures``, ``failures_per_sequence``,
 ``eao_curve`` (overall only), ``fps``, ``convention``, ``interval``, ``n_frames``.
+
+``fps`` (both kinds) is a sequence's frames over its total tracking time
+(:func:`~tosd_track.scoring.fps_from_times`: frames / the sum of the recorded per-frame times,
+so that the zero or tiny times of VOT's skipped frames cannot inflate it), and a tracker's
+overall ``fps`` the mean of that over the sequences with times; null without any times.
+got10k's mean of ``1 / time`` (:func:`~tosd_track.scoring.fps_got10k`) is not reported.
 """
 
 from __future__ import annotations
@@ -22,12 +28,10 @@ import json
 import math
 import statistics
 from collections.abc import Mapping
-from collections.abc import Sequence as Seq
 from pathlib import Path
 from typing import Any, Protocol
 
 from . import __version__
-from .datasets import Sequence
 from .metrics.ope import OPEScore
 from .metrics.vot import SequenceVOTScore, VOTScore
 from .results.otb import atomic_write_text
@@ -77,7 +81,7 @@ def _vot_seq_figures(s: SequenceVOTScore, fps: float | None, convention: str) ->
 
 
 def _overall_fps(per_seq: Mapping[str, float]) -> float | None:
-    # got10k: the mean of the per-sequence speeds over the sequences that have one
+    # the mean of the per-sequence speeds (frames / tracking seconds) over those that have one
     return float(statistics.fmean(per_seq.values())) if per_seq else None
 
 
@@ -232,20 +236,10 @@ class ReportFormat(Protocol):
 
 
 def write_report(
-    report: Mapping[str, Any],
-    out_dir: str | Path,
-    protocol: ReportFormat,
-    plots: bool = True,
-    sequences: Seq[Sequence] | None = None,
-    results: Mapping[str, str | Path] | None = None,
+    report: Mapping[str, Any], out_dir: str | Path, protocol: ReportFormat, plots: bool = True
 ) -> list[Path]:
-    """Write ``report.json``, ``report.md``, ``protocol``'s plots and the page ``report.html``
-    into ``out_dir``; returns the paths.
-
-    The page (:mod:`tosd_track.html_report`) shows thumbnails of the trackers' worst frames
-    when given the ``sequences`` and ``results`` (tracker name -> its result folder)."""
-    from .html_report import write_html_report
-
+    """Write ``report.json``, ``report.md`` and ``protocol``'s plots into ``out_dir``; returns
+    the paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "report.md"]
@@ -259,5 +253,4 @@ def write_report(
     )
     if plots and report["trackers"]:
         paths += protocol.plot(report, out)
-    paths.append(write_html_report(report, out, protocol, sequences, results))
     return paths

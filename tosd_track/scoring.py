@@ -15,6 +15,7 @@ warning.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Mapping
 from collections.abc import Sequence as Seq
@@ -37,6 +38,8 @@ __all__ = [
     "ResultLayout",
     "ScoredSet",
     "fps_from_times",
+    "fps_got10k",
+    "frames_per_second",
     "score_otb_results",
     "score_vot_results",
     "tracker_dirs",
@@ -52,7 +55,8 @@ class ScoredSet:
         scores: tracker name -> its scores.
         missing: tracker name -> sequences it has no result for.
         skipped: tracker name -> sequence -> why it was not scored.
-        fps: tracker name -> sequence -> frames per second, where times were recorded.
+        fps: tracker name -> sequence -> frames per second (:func:`fps_from_times`: frames /
+            total tracking seconds), where times were recorded.
         warnings: one line per thing the user should know.
         convention: ``"got10k"`` for one-pass, ``"vot"`` or ``"pysot"`` for VOT.
         n_sequences: sequences in the dataset.
@@ -81,11 +85,35 @@ OTB_LAYOUT = ResultLayout("<Tracker>/<Seq>.txt", holds_otb_results)
 VOT_LAYOUT = ResultLayout("<Tracker>/baseline/<seq>/<seq>_001.txt", holds_vot_results)
 
 
+def frames_per_second(frames: int, seconds: float) -> float:
+    """The one definition of speed in tosd-track: frames / the seconds the tracker spent on
+    them (decoding and writing excluded); NaN without any time. ``track``'s summary and
+    progress bar, ``bench``'s per-run lines and the reports' ``fps`` all use it."""
+    return frames / seconds if math.isfinite(seconds) and seconds > 0 else float("nan")
+
+
 def fps_from_times(times: np.ndarray | None) -> float | None:
-    """got10k's speed: the mean over frames of ``1 / time`` (frames with a time > 0)."""
+    """A run's speed from its per-frame times (seconds): the frames with a recorded time
+    (finite, >= 0) over the sum of those times (:func:`frames_per_second`).
+
+    Robust to the zero or tiny times of frames a tracker did not work on (VOT's frames skipped
+    after a failure): they add their frame and no time, where got10k's mean of ``1 / time``
+    (:func:`fps_got10k`) lets one 1e-06 entry dominate the mean. None without any time.
+    """
     if times is None:
         return None
-    t = np.asarray(times, dtype=np.float64)
+    t = np.asarray(times, dtype=np.float64).ravel()
+    t = t[np.isfinite(t) & (t >= 0)]
+    fps = frames_per_second(len(t), float(t.sum()))
+    return fps if math.isfinite(fps) else None
+
+
+def fps_got10k(times: np.ndarray | None) -> float | None:
+    """got10k's speed, the mean over frames of ``1 / time`` (frames with a time > 0): only to
+    reproduce got10k's own figures; tosd-track reports :func:`fps_from_times`."""
+    if times is None:
+        return None
+    t = np.asarray(times, dtype=np.float64).ravel()
     t = t[np.isfinite(t) & (t > 0)]
     return float(np.mean(1.0 / t)) if len(t) else None
 
