@@ -393,6 +393,7 @@ def _report(
 
     protocol = cfg.protocol
     folders = {tracker_folder(t): t for t in cfg.trackers}
+    dirs = {t: cfg.out / "results" / f for f, t in folders.items()}  # for the page's thumbnails
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scored = protocol.score(cfg.out / "results", sequences, folders)
@@ -410,10 +411,11 @@ def _report(
                 key = n if n not in scored.scores else f"{n} (published)"
                 scored.scores[key] = extra.scores[n]
                 scored.fps[key] = extra.fps.get(n, {})
+                dirs[key] = cfg.compare / n
             scored.warnings.append(
                 f"compared with {cfg.compare}: every row restricted to the {len(subset)} sequences all rows have"
             )
     name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
     report = build_report(scored, name, failed, init=getattr(protocol, "init", None))
-    write_report(report, cfg.out, protocol)
+    write_report(report, cfg.out, protocol, sequences=sequences, results=dirs)
     return report

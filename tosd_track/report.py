@@ -28,10 +28,12 @@ import json
 import math
 import statistics
 from collections.abc import Mapping
+from collections.abc import Sequence as Seq
 from pathlib import Path
 from typing import Any, Protocol
 
 from . import __version__
+from .datasets import Sequence
 from .metrics.ope import OPEScore
 from .metrics.vot import SequenceVOTScore, VOTScore
 from .results.otb import atomic_write_text
@@ -236,10 +238,20 @@ class ReportFormat(Protocol):
 
 
 def write_report(
-    report: Mapping[str, Any], out_dir: str | Path, protocol: ReportFormat, plots: bool = True
+    report: Mapping[str, Any],
+    out_dir: str | Path,
+    protocol: ReportFormat,
+    plots: bool = True,
+    sequences: Seq[Sequence] | None = None,
+    results: Mapping[str, str | Path] | None = None,
 ) -> list[Path]:
-    """Write ``report.json``, ``report.md`` and ``protocol``'s plots into ``out_dir``; returns
-    the paths."""
+    """Write ``report.json``, ``report.md``, ``protocol``'s plots and the page ``report.html``
+    into ``out_dir``; returns the paths.
+
+    The page (:mod:`tosd_track.html_report`) shows thumbnails of the trackers' worst frames
+    when given the ``sequences`` and ``results`` (tracker name -> its result folder)."""
+    from .html_report import write_html_report
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "report.md"]
@@ -253,4 +265,5 @@ def write_report(
     )
     if plots and report["trackers"]:
         paths += protocol.plot(report, out)
+    paths.append(write_html_report(report, out, protocol, sequences, results))
     return paths
