@@ -41,6 +41,7 @@ __all__ = [
     "SingleTracker",
     "Step",
     "SupervisedSchedule",
+    "init_box_at",
     "run_frames",
     "run_ope",
     "run_supervised",
@@ -185,7 +186,7 @@ class SupervisedSchedule:
     def init_box(self, index: int) -> Box | None:
         if index < self._next_init:
             return None
-        box = _init_box(self.seq, index, self.init)
+        box = init_box_at(self.seq, index, self.init)
         if box is not None:
             self.trajectory.codes[index] = INIT
         return box
@@ -262,9 +263,12 @@ def sre_init_boxes(
     return out
 
 
-def _init_box(
+def init_box_at(
     seq: Sequence, i: int, init: InitRule = "vot"
 ) -> tuple[float, float, float, float] | None:
+    """The box a rectangle tracker starts from on frame ``i`` (None if its truth is unknown):
+    a polygon's bounding rectangle (``init = "vot"``, the VOT toolkit's) or pysot's
+    area-preserving box (``"pysot"``); a box as it is."""
     if seq.polygons is not None:
         to_box = polygons_to_boxes_minmax if init == "vot" else polygons_to_boxes_area
         b = to_box(seq.polygons[i : i + 1])[0]

@@ -18,10 +18,11 @@ import math
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import islice
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,7 +36,7 @@ from .metrics.ope import score_sequence
 from .metrics.overlap import box_iou
 from .outputs import StagedFiles, output_folder
 from .progress import Progress
-from .runner import OnePassSchedule, run_frames
+from .runner import OnePassSchedule, Step, init_box_at, run_frames
 from .scoring import frames_per_second
 from .tracker import Tracker
 
@@ -104,7 +105,9 @@ def _source(source: str | Path | int) -> _Input:
         elif (path / "groundtruth.txt").is_file():
             seq = load_vot_sequence(path)
         if seq is not None:
-            return _Input(seq.iter_frames(), seq.init_box, 30.0, seq.name, len(seq), seq.boxes)
+            # a VOT polygon: the bounding rectangle, as the VOT toolkit gives a rectangle tracker
+            first = init_box_at(seq, 0)
+            return _Input(seq.iter_frames(), first, 30.0, seq.name, len(seq), seq.boxes)
     src = open_frames(source)
     return _Input(src, None, src.fps, source_name(source), src.total, close=src.close)
 
@@ -168,6 +171,47 @@ def track(
             inp.close()
 
 
+@dataclass
+class _Tally:
+    """What the frames of a run added up to."""
+
+    boxes: list[Box] = field(default_factory=list)
+    lost: int = 0
+    spent: float = 0.0  # tracking seconds
+    interrupted: bool = False
+
+
+def _record(
+    steps: Iterator[Step],
+    first: Box,
+    gt: NDArray[np.float64] | None,
+    rows: Any,
+    writer: VideoWriter | None,
+    bar: Progress,
+    stop: threading.Event,
+) -> _Tally:
+    """Write a CSV row (and a video frame) per step, until the frames end or ``stop`` is set."""
+    tally = _Tally()
+    rows.writerow(["frame", "x", "y", "w", "h", "score", "lost", "iou"])
+    for step in steps:
+        i, frame, res = step.index, step.frame, step.result
+        tally.spent += step.seconds
+        b, score, is_lost = (first, 1.0, False) if res is None else (res.box, res.score, res.lost)
+        tally.lost += is_lost
+        tally.boxes.append(b)
+        iou = ""
+        if gt is not None and i < len(gt) and _valid(gt[i]):
+            iou = f"{float(box_iou(np.array(b), gt[i])[0]):.4f}"
+        rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost), iou])
+        if writer is not None:
+            writer.write(draw_result(frame, res, i, first))
+        bar.update(seconds=step.seconds)
+        if stop.is_set():
+            tally.interrupted = True
+            break
+    return tally
+
+
 def _track(
     inp: _Input,
     source: str | Path | int,
@@ -186,11 +230,6 @@ def _track(
     name, gt = inp.name, inp.gt
     total = inp.total if max_frames is None else min(inp.total or max_frames, max_frames)
     tracker = Tracker(config)
-    boxes: list[Box] = []
-    lost = 0
-    spent = 0.0
-    interrupted = False
-    codec = None
     # the outputs replace any earlier ones only once all of them are complete
     with (
         _sigint_stops() as stop,
@@ -207,26 +246,7 @@ def _track(
                 staged.path(csv_path).open("w", newline="") as f,
                 Progress(total, f"tracking {name}", enabled=None if progress else False) as bar,
             ):
-                rows = csv.writer(f)
-                rows.writerow(["frame", "x", "y", "w", "h", "score", "lost", "iou"])
-                for step in steps:
-                    i, frame, res = step.index, step.frame, step.result
-                    spent += step.seconds
-                    b, score, is_lost = (
-                        (box, 1.0, False) if res is None else (res.box, res.score, res.lost)
-                    )
-                    lost += is_lost
-                    boxes.append(b)
-                    iou = ""
-                    if gt is not None and i < len(gt) and _valid(gt[i]):
-                        iou = f"{float(box_iou(np.array(b), gt[i])[0]):.4f}"
-                    rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost), iou])
-                    if writer is not None:
-                        writer.write(draw_result(frame, res, i, box))
-                    bar.update(seconds=step.seconds)
-                    if stop.is_set():
-                        interrupted = True
-                        break
+                tally = _record(steps, box, gt, csv.writer(f), writer, bar, stop)
         finally:
             for it in (steps, frames):  # the decoder stops (a camera is released) at once
                 close = getattr(it, "close", None)
@@ -234,14 +254,15 @@ def _track(
                     close()
             if writer is not None:
                 writer.close()
-                codec = writer.codec
-        if not boxes:
+        if not tally.boxes:
             if stop.is_set():
                 raise KeyboardInterrupt
             raise FrameError(f"{source}: no frames to track")
         staged.path(otb_path).write_text(
-            "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in boxes)
+            "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in tally.boxes)
         )
+    boxes, lost, spent, interrupted = tally.boxes, tally.lost, tally.spent, tally.interrupted
+    codec = writer.codec if writer is not None else None
     sr = pr = None
     if gt is not None:
         scored = score_sequence(np.array(boxes), gt[: len(boxes)])
