@@ -28,7 +28,7 @@ import numpy as np
 from .datasets import Sequence
 from .errors import ResultFormatError
 from .metrics.ope import OPEScore, evaluate_ope
-from .metrics.vot import Convention, VOTScore, evaluate_vot
+from .metrics.vot import Convention, VOTScore, evaluate_vot, scoring_convention
 from .results.otb import find_result_file, holds_otb_results, read_otb_result, read_times
 from .results.vot import find_vot_results, holds_vot_results, read_vot_result
 
@@ -249,6 +249,7 @@ def score_vot_results(
     """Supervised VOT scores of every tracker folder (or of ``trackers``: folder -> name)."""
     notes: list[str] = []
     res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
+    rules = scoring_convention(convention)
     for tdir, name in tracker_dirs(Path(results_dir), trackers, VOT_LAYOUT, notes):
         runs, gts, sizes, names, paths = [], [], [], [], []
         for seq in sequences:
@@ -266,13 +267,13 @@ def score_vot_results(
                     f"sequence {seq.name}: image size unknown (VOT overlaps are bounded by it)"
                 )
             n_gt = len(seq.regions)
-            wrong = [(p, len(t)) for p, t in zip(files, seq_runs, strict=True) if len(t) != n_gt]
-            if wrong and convention == "vot":
-                # checked here rather than left to evaluate_vot, so that a tracker with no
-                # sequence left is reported with the reasons instead of stopping all scoring
-                why = f"{wrong[0][1]} result lines for {n_gt} ground-truth frames"
+            # checked here rather than left to evaluate_vot, so that a tracker with no
+            # sequence left is reported with the reasons instead of stopping all scoring
+            why = rules.mismatch(seq_runs, n_gt)
+            if why is not None:
                 res.skipped.setdefault(name, {})[seq.name] = why
-                _note(notes, f"{wrong[0][0]}: {why}; sequence not scored ({convention} convention)")
+                bad = next(p for p, t in zip(files, seq_runs, strict=True) if len(t) != n_gt)
+                _note(notes, f"{bad}: {why}; sequence not scored ({convention} convention)")
                 continue
             runs.append(seq_runs)
             gts.append(seq.regions)
@@ -296,7 +297,7 @@ def score_vot_results(
         for seq_name, runs_i in zip(names, runs, strict=True):
             lengths = {len(t) for t in runs_i}
             n_gt = len(gts[names.index(seq_name)])
-            if convention == "pysot" and lengths != {n_gt}:
+            if lengths != {n_gt}:  # kept by a convention that truncates
                 _note(
                     notes,
                     f"{paths[names.index(seq_name)]}: {max(lengths)} result lines for {n_gt} "
