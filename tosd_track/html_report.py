@@ -104,15 +104,12 @@ def _data_uri(mime: str, data: bytes) -> str:
     return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
 
 
-def _plots(report: Mapping[str, Any]) -> list[dict[str, str]]:
+def _plots(report: Mapping[str, Any], protocol: Any) -> list[dict[str, str]]:
     from . import plots
 
     if not report["trackers"]:
         return []
-    if report["kind"] == "vot":
-        figs = [("EAO curve", plots.eao_figure(report))]
-    else:
-        figs = [(w, plots.ope_figure(report, w)) for w in plots.OPE_PLOTS]
+    figs = protocol.figures(report)
     return [{"alt": a, "src": _data_uri("image/svg+xml", plots.figure_svg(f))} for a, f in figs]
 
 
@@ -306,9 +303,11 @@ def render_html_report(
 
     from . import __version__
     from .plots import tracker_colors
+    from .protocols import protocol_for
 
     tr = report["trackers"]
     kind = report["kind"]
+    shown: Any = protocol if hasattr(protocol, "figures") else protocol_for(kind)
     colors = tracker_colors(tr)
     reader = protocol if isinstance(protocol, BoxReader) else None
     given = results or {}
@@ -328,15 +327,15 @@ def render_html_report(
     return env.get_template("report.html").render(
         report=report,
         version=__version__,
-        kind=kind,
+        description=shown.description,
         colors=colors,
         summary_columns=summary_cols,
         summary=[
             {"name": n, "color": colors[n], "cells": [_cell(t, c) for c in summary_cols]}
             for n, t in tr.items()
         ],
-        plots=_plots(report),
-        attribute_plots=_attribute_plots(report) if kind == "otb" else [],
+        plots=_plots(report, shown),
+        attribute_plots=_attribute_plots(report),  # none where the report has no attributes
         tag_columns=_TAG_COLUMNS,
         tags=[
             {

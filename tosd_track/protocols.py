@@ -55,6 +55,8 @@ class EvalProtocol(ABC):
     """One evaluation protocol; see the module docstring."""
 
     kind: ClassVar[Kind]
+    #: one line saying what the protocol is, for reports
+    description: ClassVar[str]
     #: where result files lie in a tracker folder
     layout: ClassVar[ResultLayout]
     #: runs of each tracker on each sequence
@@ -125,12 +127,17 @@ class EvalProtocol(ABC):
     def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]:
         """The report's plots, written into ``out``."""
 
+    @abstractmethod
+    def figures(self, report: Mapping[str, Any]) -> list[tuple[str, Any]]:
+        """The report's plots as (title, matplotlib figure), for the report page."""
+
 
 @dataclass(frozen=True)
 class OnePass(EvalProtocol):
     """OTB one-pass evaluation, scored as got10k does."""
 
     kind: ClassVar[Kind] = "otb"
+    description: ClassVar[str] = "one-pass evaluation (OTB)"
     layout: ClassVar[ResultLayout] = OTB_LAYOUT
 
     def _load_folder(self, data: str | Path) -> list[Sequence]:
@@ -167,6 +174,11 @@ class OnePass(EvalProtocol):
 
         return plot_ope(report, out)
 
+    def figures(self, report: Mapping[str, Any]) -> list[tuple[str, Any]]:
+        from .plots import OPE_PLOTS, ope_figure
+
+        return [(w, ope_figure(report, w)) for w in OPE_PLOTS]
+
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         """The tracker's boxes ``(N, 4)`` ``x, y, w, h`` on ``seq`` (None: no result file);
         an unreadable file is a :class:`~tosd_track.errors.ResultFormatError`."""
@@ -185,6 +197,7 @@ class Supervised(EvalProtocol):
     ``"pysot"``, pysot's area-preserving box (:data:`~tosd_track.runner.InitRule`)."""
 
     kind: ClassVar[Kind] = "vot"
+    description: ClassVar[str] = "supervised evaluation (VOT)"
     layout: ClassVar[ResultLayout] = VOT_LAYOUT
     convention: Convention = "vot"
     interval: tuple[int, int] = (100, 356)
@@ -229,6 +242,11 @@ class Supervised(EvalProtocol):
         from .plots import plot_eao
 
         return plot_eao(report, out)
+
+    def figures(self, report: Mapping[str, Any]) -> list[tuple[str, Any]]:
+        from .plots import eao_figure
+
+        return [("EAO curve", eao_figure(report))]
 
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         """The first run's boxes ``(N, 4)`` on ``seq`` (polygons as their min-max boxes, NaN on
