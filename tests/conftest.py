@@ -3,6 +3,9 @@ small sequences written in the OTB and VOT layouts."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tempfile
 from pathlib import Path
 
 import cv2
@@ -16,6 +19,19 @@ settings.load_profile("deterministic")
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "data"
+
+
+#: the command, as a subprocess runs it
+EXE = [sys.executable, "-m", "tosd_track.cli"]
+
+
+def run_cli(
+    *args: str, cwd: Path | None = None, timeout: int = 300
+) -> subprocess.CompletedProcess[str]:
+    """``tosd-track ARGS`` in a subprocess; by default in a fresh empty folder, so that a
+    command's default output folder (``out/...``) never lands in the checkout."""
+    where = cwd if cwd is not None else Path(tempfile.mkdtemp(prefix="tosd-cli-"))
+    return subprocess.run([*EXE, *args], capture_output=True, text=True, timeout=timeout, cwd=where)
 
 
 def shared_path(*parts: str) -> Path:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,13 +19,9 @@ from tosd_track.results import find_result_file
 from tosd_track.results.vot import find_vot_results
 from tosd_track.scoring import score_vot_results
 
-from .conftest import write_otb_sequence
+from .conftest import run_cli, write_otb_sequence
 
-EXE = [sys.executable, "-m", "tosd_track.cli"]
-
-
-def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*EXE, *args], capture_output=True, text=True, timeout=300, cwd=cwd)
+cli = run_cli
 
 
 def one_line_error(out: subprocess.CompletedProcess[str], needle: str) -> None:

@@ -6,7 +6,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -16,15 +15,9 @@ import pytest
 
 from tosd_track.benchmark import BenchConfig, run_benchmark
 
-from .conftest import write_otb_sequence
+from .conftest import EXE, run_cli, write_otb_sequence
 
-EXE = [sys.executable, "-m", "tosd_track.cli"]
-
-
-def cli(
-    *args: str, cwd: Path | None = None, timeout: int = 300
-) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*EXE, *args], capture_output=True, text=True, timeout=timeout, cwd=cwd)
+cli = run_cli
 
 
 def _moving_square_frames(

@@ -1,7 +1,5 @@
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +8,7 @@ import pytest
 from tosd_track.results import find_result_file, read_otb_result, write_otb_result
 from tosd_track.results.otb import read_times
 
-from .conftest import write_otb_sequence
+from .conftest import run_cli, write_otb_sequence
 
 
 def test_otb_result_round_trip_and_times(tmp_path: Path) -> None:
@@ -46,10 +44,7 @@ def test_result_separators_and_bad_line(tmp_path: Path) -> None:
         read_otb_result(p)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "tosd_track.cli", *args], capture_output=True, text=True, timeout=120
-    )
+_cli = run_cli
 
 
 def test_cli_score_otb(tmp_path: Path) -> None:
