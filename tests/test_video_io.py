@@ -332,6 +332,25 @@ def test_bench_progress_bar_over_runs(tmp_path: Path) -> None:
     assert "bench otb [2/2 runs]: 100%" in lines and "24/24 frames" in lines, err
 
 
+@pytest.mark.skipif(os.name != "posix", reason="pseudo-terminals")
+def test_bench_progress_moves_while_long_sequences_run(tmp_path: Path) -> None:
+    # two 300-frame sequences in two worker processes: the bar counts their frames as they are
+    # tracked, before either run has finished
+    frames, boxes = _moving_square_frames(20)
+    for name in ("A", "B"):  # the square moving back and forth, 300 frames
+        order = [i % 20 if (i // 20) % 2 == 0 else 19 - i % 20 for i in range(300)]
+        seq = write_otb_sequence(tmp_path / "ds", name, boxes[order])
+        for i, k in enumerate(order):
+            cv2.imwrite(str(seq / "img" / f"{i + 1:04d}.jpg"), frames[k])
+    args = [*EXE, "bench", "otb", str(tmp_path / "ds"), "--trackers", "tosd:color"]
+    rc, _, err = _on_a_terminal([*args, "--out", str(tmp_path / "b"), "--workers", "2"])
+    assert rc == 0, err
+    before_first = err.replace("\r\n", "\n").split("[1/2] tosd:color")[0]
+    counts = [int(m) for m in re.findall(r"\| *(\d+)/600 frames", before_first)]
+    assert any(0 < c < 600 for c in counts), err
+    assert "600/600 frames" in err
+
+
 def _vot_sequence(root: Path, n: int = 20) -> Path:
     seq = root / "seq"
     (seq / "color").mkdir(parents=True)

@@ -16,6 +16,7 @@ import dataclasses
 import os
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -30,7 +31,7 @@ from .errors import ConfigError
 from .metrics.vot import Convention
 from .outputs import output_folder
 from .pool import WorkerDied, WorkerPool
-from .progress import Progress
+from .progress import FRAMES, Progress, attach_frame_counter
 from .protocols import EvalProtocol, Kind, protocol_for
 from .registry import validate_tracker_name
 from .report import build_report, write_report
@@ -251,7 +252,12 @@ class LocalExecutor:
                 for t in tasks:
                     yield run_task(t)
             return
-        for task, res in WorkerPool(_run_task_single_thread, self.workers).map(tasks):
+        from multiprocessing import get_context
+
+        # the workers count their frames into one shared count, for the progress bar
+        shared = FRAMES.share(get_context("spawn"))
+        pool = WorkerPool(_run_task_single_thread, self.workers, attach_frame_counter, (shared,))
+        for task, res in pool.map(tasks):
             if isinstance(res, WorkerDied):
                 yield _failed(task, str(res), f"{res} while running this sequence\n")
             else:
@@ -304,6 +310,41 @@ def _to_stderr(line: str) -> None:
     print(line, file=sys.stderr)
 
 
+class _LiveCount:
+    """Moves ``bar`` to the frames tracked so far (:data:`~tosd_track.progress.FRAMES`) every
+    quarter second, from a thread, while results come in."""
+
+    def __init__(self, bar: Progress) -> None:
+        self.bar, self.start = bar, FRAMES.value
+        self.failed = 0  # frames that failed runs did not track
+        self.finished = 0  # frames of finished runs (all the count an executor without a
+        # shared count, Ray's, gives)
+        self._stop = threading.Event()
+        self._thread = None
+        if bar.enabled:
+            self._thread = threading.Thread(target=self._run, name="bench progress", daemon=True)
+            self._thread.start()
+
+    def finish(self, n: int, ok: bool) -> None:
+        """A run of ``n`` frames finished (or failed)."""
+        self.finished += n
+        self.failed += 0 if ok else n
+
+    @property
+    def count(self) -> int:
+        return max(FRAMES.value - self.start + self.failed, self.finished)
+
+    def _run(self) -> None:
+        while not self._stop.wait(0.25):
+            self.bar.show_count(self.count)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self.bar.show_count(self.count)
+
+
 def run_benchmark(
     cfg: BenchConfig, executor: Executor | None = None, log: Any = None
 ) -> dict[str, Any]:
@@ -352,6 +393,7 @@ def _run_locked(
         f"bench {cfg.kind} [0/{len(todo)} runs]",
         enabled=None if say is _to_stderr else False,
     )
+    live = _LiveCount(bar)  # frames as they are tracked, while long sequences run
     try:
         done = 0
         for res in results:
@@ -360,17 +402,20 @@ def _run_locked(
             if res.ok:
                 fps = frames_per_second(res.frames, res.tracker_seconds)
                 line = f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: {res.frames} frames, {fps:.0f} fps"
-                bar.update(n, seconds=res.tracker_seconds, frames=res.frames)
+                bar.update(0, seconds=res.tracker_seconds, frames=res.frames)
+                live.finish(n, ok=True)
             else:
                 failed.setdefault(res.tracker, {})[res.sequence] = res.message
                 line = f"[{done}/{len(todo)}] {res.tracker} {res.sequence}: FAILED {res.message}"
-                bar.update(n, frames=0)
+                live.finish(n, ok=False)
             bar.set_label(f"bench {cfg.kind} [{done}/{len(todo)} runs]")
+            bar.show_count(live.count)
             if bar.enabled:
                 bar.write(line)
             else:
                 say(line)
     finally:
+        live.stop()
         bar.close()
         # stops the workers at once on Ctrl-C / SIGTERM (a generator's own finally would wait
         # for the garbage collector when the interrupt arrives outside it)

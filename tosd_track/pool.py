@@ -70,10 +70,18 @@ def _stop(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)  # unwinds: temporary files are removed on the way out
 
 
-def _worker(conn: Connection, parent: int, fn: Callable[[Any], Any]) -> None:
+def _worker(
+    conn: Connection,
+    parent: int,
+    fn: Callable[[Any], Any],
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
     _exit_with_parent(parent)
+    if initializer is not None:
+        initializer(*initargs)
     while True:
         try:
             item = conn.recv()
@@ -92,22 +100,32 @@ class _Slot(Generic[T]):
 
 
 class WorkerPool(Generic[T, R]):
-    """Run ``fn`` over items in ``workers`` spawned processes (``fn`` and items picklable).
+    """Run ``fn`` over items in ``workers`` spawned processes (``fn`` and items picklable);
+    each worker first calls ``initializer(*initargs)``.
 
     :meth:`map` yields ``(item, result)`` as each finishes, ``result`` a :class:`WorkerDied`
     when the worker died on that item. Leaving the iteration early (a break, an error, Ctrl-C)
     stops every worker: SIGTERM, then SIGKILL after :data:`STOP_GRACE_S`.
     """
 
-    def __init__(self, fn: Callable[[T], R], workers: int) -> None:
+    def __init__(
+        self,
+        fn: Callable[[T], R],
+        workers: int,
+        initializer: Callable[..., None] | None = None,
+        initargs: tuple[Any, ...] = (),
+    ) -> None:
         self.fn = fn
         self.workers = workers
-        self._ctx = get_context("spawn")
+        self.initializer, self.initargs = initializer, initargs
+        self.context = get_context("spawn")
 
     def _start(self) -> _Slot[T]:
-        here, there = self._ctx.Pipe()
-        p = self._ctx.Process(
-            target=_worker, args=(there, os.getpid(), self.fn), name="tosd-track worker"
+        here, there = self.context.Pipe()
+        p = self.context.Process(
+            target=_worker,
+            args=(there, os.getpid(), self.fn, self.initializer, self.initargs),
+            name="tosd-track worker",
         )
         p.daemon = True
         p.start()

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from .scoring import frames_per_second
 
-__all__ = ["Progress"]
+__all__ = ["FRAMES", "FrameCounter", "Progress", "attach_frame_counter"]
 
 _KNOWN = (
     "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit} [{elapsed}<{remaining}{postfix}]"
@@ -31,6 +31,42 @@ def _width(stream: TextIO) -> int:
         return os.get_terminal_size(stream.fileno()).columns
     except (AttributeError, OSError, ValueError):
         return 0
+
+
+class FrameCounter:
+    """Frames tracked so far, counted by the one tracker loop (:func:`~tosd_track.runner.run_frames`),
+    in this process and in the worker processes that share the count (:meth:`share`), so that
+    ``bench`` can show progress while a long sequence runs."""
+
+    def __init__(self) -> None:
+        self._shared: Any = None  # a multiprocessing Value, when shared
+        self._local = 0
+
+    def share(self, context: Any) -> Any:
+        """A count shared with worker processes of ``context``; hand it to them with
+        :func:`attach_frame_counter`."""
+        self._shared = context.Value("q", self.value)
+        return self._shared
+
+    def tick(self) -> None:
+        if self._shared is None:
+            self._local += 1
+        else:
+            with self._shared.get_lock():
+                self._shared.value += 1
+
+    @property
+    def value(self) -> int:
+        return int(self._shared.value) if self._shared is not None else self._local
+
+
+#: this process's count
+FRAMES = FrameCounter()
+
+
+def attach_frame_counter(shared: Any) -> None:
+    """In a worker process: count into the parent's shared count."""
+    FRAMES._shared = shared
 
 
 class _Bar(tqdm):
@@ -93,6 +129,11 @@ class Progress:
         if self._bar is not None:
             self._bar.set_postfix_str(self._speed(), refresh=False)
             self._bar.update(n)
+
+    def show_count(self, count: int) -> None:
+        """Move the bar to ``count`` (from another thread: a live count of frames)."""
+        if self._bar is not None and count > self._bar.n:
+            self._bar.update(min(count, self.total or count) - self._bar.n)
 
     def set_label(self, label: str) -> None:
         self.label = label

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from .datasets import Sequence
 from .metrics.raster import raster_overlap
 from .metrics.vot import FAILURE, INIT, REGION, UNKNOWN, Trajectory
+from .progress import FRAMES
 from .regions import polygons_to_boxes_area, polygons_to_boxes_minmax
 
 __all__ = [
@@ -152,6 +153,7 @@ def run_frames(
         else:
             result = tracker.update(frame)
             tracking = schedule.observe(i, result)
+        FRAMES.tick()
         yield Step(i, frame, result, initialised, time.perf_counter() - t0)
 
 
