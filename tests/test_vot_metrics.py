@@ -218,3 +218,25 @@ def test_conventions_are_strategies() -> None:
     np.testing.assert_array_equal(
         eao_curve(f.overlaps, f.failed, f.weights, vot), eao_curve(f.overlaps, f.failed, f.weights)
     )
+
+
+def test_per_tag_accuracy_and_failures() -> None:
+    from tosd_track.metrics.vot import FAILURE, INIT, REGION, TagScore
+
+    gt = np.array([[10.0, 10.0, 20.0, 20.0]] * 10)
+    codes = np.array([INIT, REGION, REGION, REGION, REGION, FAILURE, 0, 0, 0, 0], np.int8)
+    regions = gt.copy()
+    regions[codes != REGION] = np.nan
+    regions[4] = [20.0, 10.0, 20.0, 20.0]  # half overlapping: IoU 1/3
+    traj = Trajectory(codes, regions)
+    tags = {"t": np.array([0, 0, 0, 0, 1, 1, 1, 0, 0, 0], bool), "none": np.zeros(10, bool)}
+    score = evaluate_vot([[traj]], [gt], [(64, 64)], ["s"], burnin=0, overlap="exact", tags=[tags])
+    # tagged frames 4-6: frame 4 counts for accuracy (1/3), frame 5 is the failure
+    t = score.tags["t"]
+    assert t.accuracy == pytest.approx(1 / 3) and t.failures == 1 and t.n_frames == 3
+    assert t.robustness == pytest.approx(100 / 3)
+    assert np.isnan(score.tags["none"].accuracy) and score.tags["none"] == TagScore(
+        score.tags["none"].accuracy, 0.0, 0
+    )
+    # without tags, none are scored
+    assert not evaluate_vot([[traj]], [gt], [(64, 64)], ["s"], burnin=0).tags

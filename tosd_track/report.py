@@ -124,6 +124,16 @@ def build_report(
                 q: _vot_seq_figures(s, fps.get(q), score.convention)
                 for q, s in score.sequences.items()
             }
+            if score.tags:
+                entry["tags"] = {
+                    g: {
+                        "accuracy": _num(s.accuracy),
+                        "robustness": _num(s.robustness),
+                        "failures": s.failures,
+                        "n_frames": s.n_frames,
+                    }
+                    for g, s in score.tags.items()
+                }
         entry["sequences_scored"] = len(entry["sequences"])
         gone = failed.get(name, {})
         entry["missing"] = [q for q in scored.missing.get(name, []) if q not in gone]

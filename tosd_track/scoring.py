@@ -250,6 +250,7 @@ def score_vot_results(
     notes: list[str] = []
     res = ScoredSet("vot", {}, warnings=notes, convention=convention, n_sequences=len(sequences))
     rules = scoring_convention(convention)
+    by_name = {s.name: s for s in sequences}
     for tdir, name in tracker_dirs(Path(results_dir), trackers, VOT_LAYOUT, notes):
         runs, gts, sizes, names, paths = [], [], [], [], []
         for seq in sequences:
@@ -287,7 +288,15 @@ def score_vot_results(
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            score = evaluate_vot(runs, gts, sizes, names, convention=convention, interval=interval)
+            score = evaluate_vot(
+                runs,
+                gts,
+                sizes,
+                names,
+                convention=convention,
+                interval=interval,
+                tags=[by_name[q].tags for q in names],
+            )
         for seq_name, why in score.skipped.items():
             res.skipped.setdefault(name, {})[seq_name] = why
             _note(

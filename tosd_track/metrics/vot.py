@@ -36,7 +36,7 @@ from __future__ import annotations
 import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -58,6 +58,7 @@ __all__ = [
     "ScoringConvention",
     "SequenceParts",
     "SequenceVOTScore",
+    "TagScore",
     "Trajectory",
     "VOTConvention",
     "VOTScore",
@@ -135,9 +136,28 @@ class SequenceVOTScore:
         return 100.0 * self.failures / self.n_frames if self.n_frames else float("nan")
 
 
+@dataclass(frozen=True)
+class TagScore:
+    """Figures of one tracker on the frames that carry one per-frame tag (``occlusion``,
+    ``camera_motion``...), as VOT's per-attribute analysis counts them: ``accuracy`` the mean
+    overlap over the tagged frames that count for accuracy (tracked, outside the burn-in),
+    pooled over sequences; ``failures`` the failures on tagged frames (mean over repetitions,
+    summed over sequences); ``n_frames`` the tagged frames."""
+
+    accuracy: float
+    failures: float
+    n_frames: int
+
+    @property
+    def robustness(self) -> float:
+        """``100 * failures / tagged frames``."""
+        return 100.0 * self.failures / self.n_frames if self.n_frames else float("nan")
+
+
 @dataclass(frozen=True, eq=False)
 class VOTScore:
-    """Figures of one tracker over a dataset."""
+    """Figures of one tracker over a dataset (``tags``: per tag, where the sequences have
+    per-frame tags)."""
 
     accuracy: float
     failures: float
@@ -149,6 +169,7 @@ class VOTScore:
     interval: tuple[int, int]
     sequences: Mapping[str, SequenceVOTScore] = field(default_factory=dict)
     skipped: Mapping[str, str] = field(default_factory=dict)
+    tags: Mapping[str, TagScore] = field(default_factory=dict)
 
     @property
     def robustness(self) -> float:
@@ -540,6 +561,7 @@ def evaluate_vot(
     burnin: int = 10,
     skipping: int = 5,
     overlap: Overlap = "raster",
+    tags: Sequence[Mapping[str, NDArray[np.bool_]]] | None = None,
 ) -> VOTScore:
     """Score one tracker's supervised runs over a dataset.
 
@@ -556,6 +578,8 @@ def evaluate_vot(
             toolkit reads the initializations from the trajectory).
         overlap: ``"raster"`` counts pixels exactly as the convention's toolkit does (its figures
             to the last digit); ``"exact"`` uses geometric areas.
+        tags: per sequence, its per-frame tags (tag -> ``(N,)`` bool); gives
+            :attr:`VOTScore.tags`.
     """
     conv = scoring_convention(convention)
     names = list(names) if names is not None else [str(i) for i in range(len(ground_truth))]
@@ -579,7 +603,43 @@ def evaluate_vot(
         raise ValueError(
             "no sequence could be scored: " + "; ".join(f"{k}: {v}" for k, v in skipped.items())
         )
-    return _dataset_score(conv, parts, scores, skipped, interval)
+    score = _dataset_score(conv, parts, scores, skipped, interval)
+    if tags is None:
+        return score
+    by_name = dict(zip(names, tags, strict=True))
+    return replace(score, tags=_tag_scores(todo, ovs, by_name, burnin))
+
+
+def _tag_scores(
+    todo: Sequence[_Sequence],
+    overlaps: Sequence[FloatArray],
+    tags: Mapping[str, Mapping[str, NDArray[np.bool_]]],
+    burnin: int,
+) -> dict[str, TagScore]:
+    """Per tag: the overlap sum and count, failures and frames over the tagged frames."""
+    acc: dict[str, list[float]] = {}  # tag -> [overlap sum, overlap count, failures, frames]
+    k = 0
+    for s in todo:
+        seq_tags = tags.get(s.name, {})
+        for t in s.runs:
+            ov = overlaps[k]
+            k += 1
+            n = len(ov)
+            codes = t.codes[:n]
+            keep = (codes == REGION) & ~_burnin_mask(codes, burnin) & np.isfinite(ov)
+            for tag, flags in seq_tags.items():
+                on = np.zeros(n, dtype=bool)
+                m = min(n, len(flags))
+                on[:m] = np.asarray(flags[:m], dtype=bool)
+                a = acc.setdefault(tag, [0.0, 0.0, 0.0, 0.0])
+                a[0] += float(ov[keep & on].sum())
+                a[1] += float((keep & on).sum())
+                a[2] += float(((codes == FAILURE) & on).sum()) / len(s.runs)
+                a[3] += float(on.sum()) / len(s.runs)
+    return {
+        tag: TagScore(a[0] / a[1] if a[1] else float("nan"), a[2], int(round(a[3])))
+        for tag, a in sorted(acc.items())
+    }
 
 
 def _dataset_score(
