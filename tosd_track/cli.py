@@ -214,9 +214,7 @@ def _add_track(sub: Subparsers) -> None:
         help="initial box x,y,w,h in pixels (default: a sequence's first ground truth; "
         "required for a camera or a stream)",
     )
-    tr.add_argument(
-        "--config", default="fusion", help="tracker configuration (name in configs/ or a TOML path)"
-    )
+    tr.add_argument("--config", default="fusion", help=_config_help())
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
     tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
