@@ -180,6 +180,11 @@ class TrackerConfig:
     update_threshold: float = 0.55
     lost_threshold: float = 0.45
     lost_growth: float = 0.25
+    lost_ratio: float = 1.0
+    update_ratio: float = 1.0
+    level_lr: float = 0.0
+    redetect_after: int = 0
+    redetect_tiles: int = 1
 
     def __post_init__(self) -> None:
         positive = [
@@ -208,6 +213,9 @@ class TrackerConfig:
             "shape_prune",
             "scale_penalty",
             "reliability_lr",
+            "lost_ratio",
+            "update_ratio",
+            "level_lr",
         ]
         for k in unit:
             v = getattr(self, k)
@@ -226,6 +234,8 @@ class TrackerConfig:
             "lost_growth",
             "distractor_margin",
             "cue_reliability",
+            "redetect_after",
+            "redetect_tiles",
         ]:
             v = getattr(self, k)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):

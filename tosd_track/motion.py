@@ -50,6 +50,16 @@ class MotionModel:
     def update(self, cx: float, cy: float, scale: float) -> None:
         self.kf.update(np.array([cx, cy, np.log(scale)]))
 
+    def restart(self, cx: float, cy: float) -> None:
+        """Jump to ``(cx, cy)`` at rest (a target re-acquired away from where it was lost):
+        the velocity is forgotten and the centre's uncertainty is that of a first frame."""
+        x, P = self.kf.x, self.kf.P
+        x[0], x[1], x[2], x[3] = cx, cy, 0.0, 0.0
+        P[:4, :] = 0.0
+        P[:, :4] = 0.0
+        P[0, 0], P[1, 1] = self.kf.R[0, 0], self.kf.R[1, 1]
+        P[2, 2] = P[3, 3] = 4 * self.kf.R[0, 0]
+
     @property
     def position_std(self) -> float:
         """Standard deviation of the centre (pixels), the larger axis."""

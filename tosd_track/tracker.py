@@ -24,7 +24,6 @@ from numpy.typing import NDArray
 
 from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
-from .descriptors.objects import ObjectDescriptors
 from .errors import TrackerStateError
 from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter
@@ -32,8 +31,10 @@ from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
 from .tracking.describer import make_describer
 from .tracking.geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
-from .tracking.proposals import dense_score, motion_prior, peaks
+from .tracking.proposals import motion_prior
+from .tracking.redetect import Redetector
 from .tracking.scale import search_scale
+from .tracking.search import Candidates, Matcher
 from .tracking.state import TargetState
 
 __all__ = ["TrackResult", "Tracker"]
@@ -84,6 +85,8 @@ class _Target:
     template: TemplateModel
     cues: CueFusion
     state: TargetState
+    matcher: Matcher
+    redetector: Redetector
     scale: float = 1.0  # the box is ``scale`` times the first one
 
 
@@ -150,8 +153,21 @@ class Tracker:
             cfg.template_lr,
             weighted=cfg.descriptor == "handcrafted",
         )
-        state = TargetState(cfg.lost_threshold, cfg.update_threshold)
-        self._target = _Target(geo, grey_image, motion, colour, template, cues, state)
+        state = TargetState(
+            cfg.lost_threshold, cfg.update_threshold, cfg.lost_ratio, cfg.update_ratio, cfg.level_lr
+        )
+        matcher = Matcher(cfg, geo, grey_image, self.segmenter, self.describer)
+        self._target = _Target(
+            geo,
+            grey_image,
+            motion,
+            colour,
+            template,
+            cues,
+            state,
+            matcher,
+            Redetector(cfg, matcher),
+        )
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
         """Locate the target in the next frame."""
@@ -163,33 +179,27 @@ class Tracker:
         pcx, pcy, _ = t.motion.predict()
         predicted = t.geometry.box(pcx, pcy, t.scale)
         crop, _ = t.geometry.search_crop(img, pcx, pcy, t.scale, self._gate(t, predicted))
-        # propose candidate windows from the dense cues, weighted by the motion prior
-        grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
-        idx = hsv_bin_index(crop, cfg.color_bins, t.grey)
-        like = t.colour.likelihood(idx)
-        feats = t.template.features(grey)
-        dense = dense_score(feats, like, t.template, cfg.w_color_map, cfg.w_template_map)
+        # candidates from the dense cues (weighted by the motion prior), segmented into
+        # class-free objects, described and matched against the target
         prior = motion_prior(crop.shape, self._prior_sigma(t))
-        total = dense * ((1 - cfg.w_motion) + cfg.w_motion * prior)
-        found = peaks(total, t.geometry.tw, t.geometry.th, cfg.n_candidates)
-        wins = t.geometry.windows(found)
-        # segment into class-free objects, describe and match every candidate
-        labels = self.segmenter.segment(crop)
-        desc, masks = self.describer.describe(crop, grey, idx, like, labels, wins, t.grey)
-        cue_sims, sim = t.cues.match(desc)
-        dense_at = np.array([total[int(py), int(px)] for px, py in found])
-        score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
-        best = int(np.argmax(score))
-        conf = float(np.clip(score[best], 0, 1))
+        models = (t.colour, t.template, t.cues)
+        cand, centre = t.matcher.evaluate(crop, *models, prior), (pcx, pcy)
+        # lost a while: the whole frame, a few tiles a frame, for a confident match
+        far = t.redetector.search(img, models, t.state.n_lost, t.scale, t.state.update_bar, cand)
+        if far is not None:
+            cand, centre = far
+        conf, best = cand.confidence, cand.best
         if t.state.judge(conf):
             return TrackResult(predicted, conf, True, predicted)
-        cx, cy = t.geometry.to_frame(found[best], crop.shape, pcx, pcy, t.scale)
+        cx, cy = t.geometry.to_frame(cand.found[best], cand.crop_shape, *centre, t.scale)
+        if far is not None:
+            t.motion.restart(cx, cy)
         t.scale = search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
         t.motion.update(cx, cy, t.scale)
         box = t.geometry.box(cx, cy, t.scale)
         if t.state.learns(conf):
-            self._learn(t, feats, idx, wins, best, desc, score, cue_sims)
-        mask, offset = t.geometry.frame_mask(masks[best], wins[best], box)
+            self._learn(t, cand)
+        mask, offset = t.geometry.frame_mask(cand.masks[best], cand.wins[best], box)
         return TrackResult(box, conf, False, predicted, mask, offset)
 
     def _gate(self, t: _Target, predicted: Box) -> float:
@@ -208,25 +218,15 @@ class Tracker:
         size = 0.6 * math.sqrt(t.geometry.tw * t.geometry.th)
         return (size + t.motion.position_std * fe) * (1 + t.state.n_lost)
 
-    def _learn(
-        self,
-        t: _Target,
-        feats: NDArray[np.float32],
-        idx: NDArray[np.intp],
-        wins: NDArray[np.float64],
-        best: int,
-        desc: ObjectDescriptors,
-        score: NDArray[np.float64],
-        cue_sims: NDArray[np.float64],
-    ) -> None:
+    def _learn(self, t: _Target, cand: Candidates) -> None:
         """Learn from a confident frame: colours (strong other candidates as distractors), the
         running template, and the descriptors' templates and cue reliabilities."""
-        cfg = self.config
+        cfg, score, wins, best = self.config, cand.score, cand.wins, cand.best
         rivals = [
             wins[k]
             for k in range(len(wins))
             if cfg.use_topology and k != best and score[k] > score[best] - cfg.distractor_margin
         ]
-        t.colour.update(idx, wins[best], rivals, cfg.color_lr)
-        t.template.update(feats, wins[best], cfg.template_lr)
-        t.cues.learn(desc, best, wins, cue_sims)
+        t.colour.update(cand.idx, wins[best], rivals, cfg.color_lr)
+        t.template.update(cand.feats, wins[best], cfg.template_lr)
+        t.cues.learn(cand.desc, best, wins, cand.cue_sims)
