@@ -6,7 +6,8 @@ the motion prior; segment the region into class-free superpixel objects and give
 its object mask; describe each mask by shape and colour, fuse the two (each weighted by its
 reliability: how well it has told the target from candidates elsewhere), and match every
 candidate against the target template; the best candidate gives the box, its score says how
-sure we are, and a poor match marks the target lost (the filter coasts and the gate widens until it is found).
+sure we are, and a poor match marks the target lost (the filter coasts and the gate widens; after
+a few lost frames the whole frame is searched too, a few tiles a frame, until a confident match).
 
 Coordinates: boxes are ``(x, y, w, h)`` float pixels in the frame; internally a search crop is
 resampled so that the target measures about ``template_px`` pixels across (the working scale).

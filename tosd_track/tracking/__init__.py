@@ -8,6 +8,8 @@
 * :mod:`.describer`: TOSD descriptors of the candidates' object masks (hand-crafted or learned);
 * :mod:`.cues`: the candidates' match against the target, shape and colour weighted by their
   reliability;
+* :mod:`.search`: one crop through the whole pipeline (proposals, objects, descriptors, scores);
+* :mod:`.redetect`: a lost target searched for over the whole frame, a few tiles a frame;
 * :mod:`.scale`: the scale search around the located centre;
-* :mod:`.state`: lost / found, with hysteresis.
+* :mod:`.state`: lost / found, with hysteresis, relative to the target's score level.
 """
