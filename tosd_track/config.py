@@ -143,6 +143,14 @@ class TrackerConfig:
     w_color_map: float = 1.0
     w_template_map: float = 1.0
     template_features: str = "gradient"
+    template_model: str = "ncc"
+    dcf_padding: float = 2.0
+    dcf_sigma: float = 0.1
+    dcf_lambda: float = 0.01
+    dcf_lr: float = 0.02
+    dcf_color: bool = True
+    dcf_mask: bool = False
+    dcf_stride: int = 2
     w_motion: float = 0.3
     w_shape: float = 0.2
     w_color: float = 0.8
@@ -174,6 +182,10 @@ class TrackerConfig:
     scale_lr: float = 0.15
     scale_penalty: float = 0.985
     scale_context: float = 0.0
+    scale_model: str = "search"
+    dsst_scales: int = 17
+    dsst_step: float = 1.03
+    dsst_lr: float = 0.025
     # model update and loss
     color_lr: float = 0.04
     template_lr: float = 0.015
@@ -192,6 +204,11 @@ class TrackerConfig:
             "shape_angular_bins",
             "shape_points",
             "scale_step",
+            "dcf_padding",
+            "dcf_sigma",
+            "dcf_lambda",
+            "dsst_scales",
+            "dsst_step",
         ]
         for k in positive:
             v = getattr(self, k)
@@ -208,6 +225,8 @@ class TrackerConfig:
             "shape_prune",
             "scale_penalty",
             "reliability_lr",
+            "dcf_lr",
+            "dsst_lr",
         ]
         for k in unit:
             v = getattr(self, k)
@@ -244,6 +263,20 @@ class TrackerConfig:
             raise ConfigError(
                 f"config {self.name!r}: template_features must be 'grey' or 'gradient', got {self.template_features!r}"
             )
+        for key, allowed in (
+            ("template_model", ("ncc", "dcf")),
+            ("scale_model", ("search", "dsst")),
+        ):
+            if getattr(self, key) not in allowed:
+                raise ConfigError(
+                    f"config {self.name!r}: {key} must be one of {', '.join(allowed)}, got {getattr(self, key)!r}"
+                )
+        if self.dcf_stride not in (1, 2):
+            raise ConfigError(
+                f"config {self.name!r}: dcf_stride must be 1 or 2, got {self.dcf_stride!r}"
+            )
+        if self.dcf_padding < 1 or self.dsst_step <= 1:
+            raise ConfigError(f"config {self.name!r}: dcf_padding must be >= 1 and dsst_step > 1")
         if self.w_shape + self.w_color <= 0:
             raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
         if self.w_color_map + self.w_template_map <= 0:

@@ -30,10 +30,11 @@ from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter
 from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
-from .tracking.describer import make_describer
+from .tracking.dcf import ScaleFilter, make_matcher
+from .tracking.describer import Describer, make_describer
 from .tracking.geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
-from .tracking.proposals import dense_score, motion_prior, peaks
-from .tracking.scale import search_scale
+from .tracking.proposals import DenseMatcher, dense_score, motion_prior, peaks
+from .tracking.scale import MAX_SCALE, MIN_SCALE, search_scale
 from .tracking.state import TargetState
 
 __all__ = ["TrackResult", "Tracker"]
@@ -81,10 +82,61 @@ class _Target:
     grey: bool  # a grey video: colour statistics on the value channel only
     motion: MotionModel
     colour: ColourModel
-    template: TemplateModel
+    template: TemplateModel  # NCC templates: the scale search's
+    matcher: DenseMatcher  # the proposals' appearance map: ``template`` or a correlation filter
+    scaler: ScaleFilter | None  # the DSST scale filter (``scale_model = "dsst"``)
     cues: CueFusion
     state: TargetState
     scale: float = 1.0  # the box is ``scale`` times the first one
+
+
+def _new_target(
+    cfg: TrackerConfig,
+    segmenter: Segmenter,
+    describer: Describer,
+    frame: NDArray[np.generic],
+    box: tuple[float, float, float, float] | NDArray[np.floating],
+) -> _Target:
+    """Everything ``init`` learns about the target in ``box`` of ``frame``."""
+    img = as_bgr(frame)
+    x, y, w, h = check_box(box, img.shape)
+    geo = WorkingGeometry.from_box(img.shape, (x, y, w, h), cfg.template_px)
+    grey_image = is_grey(img)
+    cx, cy = x + w / 2, y + h / 2
+    motion = MotionModel(
+        cx,
+        cy,
+        math.sqrt(w * h),
+        cfg.velocity_decay,
+        cfg.process_noise,
+        cfg.measurement_noise,
+        cfg.scale_noise,
+    )
+    crop, win = geo.search_crop(img, cx, cy, 1.0, cfg.search_factor)
+    idx = hsv_bin_index(crop, cfg.color_bins, grey_image)
+    colour = ColourModel(idx, win, int(np.prod(cfg.color_bins)))
+    grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+    template = TemplateModel(
+        TemplateModel.features_of(grey, cfg.template_features), win, cfg.template_features
+    )
+    like = colour.likelihood(idx)
+    matcher = make_matcher(cfg, template, grey, like, win)
+    scaler = None
+    if cfg.scale_model == "dsst":
+        scaler = ScaleFilter(img, (cx, cy), (w, h), cfg.dsst_scales, cfg.dsst_step)
+    labels = segmenter.segment(crop)
+    desc, _ = describer.describe(crop, grey, idx, like, labels, np.array([win]), grey_image)
+    cues = CueFusion(
+        (desc[0][0], desc[1][0], desc[2][0]),
+        cfg.w_shape,
+        cfg.w_color,
+        cfg.cue_reliability,
+        cfg.reliability_lr,
+        cfg.template_lr,
+        weighted=cfg.descriptor == "handcrafted",
+    )
+    state = TargetState(cfg.lost_threshold, cfg.update_threshold)
+    return _Target(geo, grey_image, motion, colour, template, matcher, scaler, cues, state)
 
 
 class Tracker:
@@ -114,44 +166,7 @@ class Tracker:
         box: tuple[float, float, float, float] | NDArray[np.floating],
     ) -> None:
         """Start tracking the object in ``box`` (``x, y, w, h`` float pixels) of ``frame``."""
-        cfg = self.config
-        img = as_bgr(frame)
-        x, y, w, h = check_box(box, img.shape)
-        geo = WorkingGeometry.from_box(img.shape, (x, y, w, h), cfg.template_px)
-        grey_image = is_grey(img)
-        cx, cy = x + w / 2, y + h / 2
-        motion = MotionModel(
-            cx,
-            cy,
-            math.sqrt(w * h),
-            cfg.velocity_decay,
-            cfg.process_noise,
-            cfg.measurement_noise,
-            cfg.scale_noise,
-        )
-        crop, win = geo.search_crop(img, cx, cy, 1.0, cfg.search_factor)
-        idx = hsv_bin_index(crop, cfg.color_bins, grey_image)
-        colour = ColourModel(idx, win, int(np.prod(cfg.color_bins)))
-        grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
-        template = TemplateModel(
-            TemplateModel.features_of(grey, cfg.template_features), win, cfg.template_features
-        )
-        like = colour.likelihood(idx)
-        labels = self.segmenter.segment(crop)
-        desc, _ = self.describer.describe(
-            crop, grey, idx, like, labels, np.array([win]), grey_image
-        )
-        cues = CueFusion(
-            (desc[0][0], desc[1][0], desc[2][0]),
-            cfg.w_shape,
-            cfg.w_color,
-            cfg.cue_reliability,
-            cfg.reliability_lr,
-            cfg.template_lr,
-            weighted=cfg.descriptor == "handcrafted",
-        )
-        state = TargetState(cfg.lost_threshold, cfg.update_threshold)
-        self._target = _Target(geo, grey_image, motion, colour, template, cues, state)
+        self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
         """Locate the target in the next frame."""
@@ -167,8 +182,8 @@ class Tracker:
         grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
         idx = hsv_bin_index(crop, cfg.color_bins, t.grey)
         like = t.colour.likelihood(idx)
-        feats = t.template.features(grey)
-        dense = dense_score(feats, like, t.template, cfg.w_color_map, cfg.w_template_map)
+        feats = t.matcher.channels(grey, like)
+        dense = dense_score(feats, like, t.matcher, cfg.w_color_map, cfg.w_template_map)
         prior = motion_prior(crop.shape, self._prior_sigma(t))
         total = dense * ((1 - cfg.w_motion) + cfg.w_motion * prior)
         found = peaks(total, t.geometry.tw, t.geometry.th, cfg.n_candidates)
@@ -184,11 +199,12 @@ class Tracker:
         if t.state.judge(conf):
             return TrackResult(predicted, conf, True, predicted)
         cx, cy = t.geometry.to_frame(found[best], crop.shape, pcx, pcy, t.scale)
-        t.scale = search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
+        learns = t.state.learns(conf)
+        t.scale = self._rescale(t, img, cx, cy, learns)
         t.motion.update(cx, cy, t.scale)
         box = t.geometry.box(cx, cy, t.scale)
-        if t.state.learns(conf):
-            self._learn(t, feats, idx, wins, best, desc, score, cue_sims)
+        if learns:
+            self._learn(t, (grey, feats, idx, masks[best]), wins, best, desc, score, cue_sims)
         mask, offset = t.geometry.frame_mask(masks[best], wins[best], box)
         return TrackResult(box, conf, False, predicted, mask, offset)
 
@@ -208,11 +224,28 @@ class Tracker:
         size = 0.6 * math.sqrt(t.geometry.tw * t.geometry.th)
         return (size + t.motion.position_std * fe) * (1 + t.state.n_lost)
 
+    def _rescale(
+        self, t: _Target, img: NDArray[np.uint8], cx: float, cy: float, learns: bool
+    ) -> float:
+        """The new scale: the DSST scale filter's (learning from a confident frame), or the
+        three-scale search's."""
+        cfg = self.config
+        if t.scaler is None:
+            return search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
+        size0 = t.geometry.size0
+        size = (size0[0] * t.scale, size0[1] * t.scale)
+        factor = t.scaler.estimate(img, (cx, cy), size)
+        new = float(np.clip(t.scale * factor, MIN_SCALE, MAX_SCALE))
+        if learns:
+            t.scaler.update(img, (cx, cy), (size0[0] * new, size0[1] * new), cfg.dsst_lr)
+        return new
+
     def _learn(
         self,
         t: _Target,
-        feats: NDArray[np.float32],
-        idx: NDArray[np.intp],
+        crop_data: tuple[
+            NDArray[np.uint8], NDArray[np.float32], NDArray[np.intp], NDArray[np.bool_]
+        ],
         wins: NDArray[np.float64],
         best: int,
         desc: ObjectDescriptors,
@@ -220,13 +253,17 @@ class Tracker:
         cue_sims: NDArray[np.float64],
     ) -> None:
         """Learn from a confident frame: colours (strong other candidates as distractors), the
-        running template, and the descriptors' templates and cue reliabilities."""
+        running template (and filter), and the descriptors' templates and cue reliabilities.
+        ``crop_data``: the crop's grey levels, matcher channels, colour bins, the target's mask."""
         cfg = self.config
+        grey, feats, idx, mask = crop_data
         rivals = [
             wins[k]
             for k in range(len(wins))
             if cfg.use_topology and k != best and score[k] > score[best] - cfg.distractor_margin
         ]
         t.colour.update(idx, wins[best], rivals, cfg.color_lr)
-        t.template.update(feats, wins[best], cfg.template_lr)
+        t.matcher.learn(feats, wins[best], cfg.template_lr, mask)
+        if t.matcher is not t.template and t.scaler is None:  # the scale search's templates
+            t.template.update(t.template.features(grey), wins[best], cfg.template_lr)
         t.cues.learn(desc, best, wins, cue_sims)

@@ -114,6 +114,30 @@ class TemplateModel:
         """Mean correlation of both templates over ``feats`` (the 'valid' positions)."""
         return 0.5 * (match(feats, self.first) + match(feats, self.running))
 
+    def channels(self, grey: NDArray[np.uint8], like: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The proposal map's channels of a crop (:meth:`features`; the colour is not used)."""
+        return self.features(grey)
+
+    def response_map(self, feats: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The correlation at every window centre of the crop, clipped to [0, 1] (0 where a
+        target-sized window does not fit)."""
+        tw, th = self.size
+        out = np.zeros(feats.shape[1:], dtype=np.float32)
+        if feats.shape[1] >= th and feats.shape[2] >= tw:
+            r = self.correlation(feats)
+            out[th // 2 : th // 2 + r.shape[0], tw // 2 : tw // 2 + r.shape[1]] = np.clip(r, 0, 1)
+        return out
+
+    def learn(
+        self,
+        feats: NDArray[np.float32],
+        win: NDArray[np.float64],
+        lr: float,
+        mask: NDArray[np.bool_] | None = None,
+    ) -> None:
+        """:meth:`update` (the proposal maps' learning; NCC has no use for the ``mask``)."""
+        self.update(feats, win, lr)
+
     def update(self, feats: NDArray[np.float32], win: NDArray[np.float64], lr: float) -> None:
         """Blend the patch under ``win`` into the running template (skipped at the border)."""
         x0, y0 = int(round(win[0])), int(round(win[1]))

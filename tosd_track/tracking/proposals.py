@@ -2,35 +2,56 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from .appearance import TemplateModel
+__all__ = ["DenseMatcher", "dense_score", "motion_prior", "peaks"]
 
-__all__ = ["dense_score", "motion_prior", "peaks"]
+
+class DenseMatcher(Protocol):
+    """What gives the proposals their appearance map: the NCC templates
+    (:class:`~.appearance.TemplateModel`) or a correlation filter (:class:`~.dcf.FilterMatcher`)."""
+
+    size: tuple[int, int]  # the target's window (tw, th) in working pixels
+
+    def channels(self, grey: NDArray[np.uint8], like: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The matcher's channels ``(C, H, W)`` of a crop (grey levels, colour likelihood)."""
+        ...
+
+    def response_map(self, feats: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The match ``(H, W)`` in [0, 1] of a target window centred at every crop pixel."""
+        ...
+
+    def learn(
+        self,
+        feats: NDArray[np.float32],
+        win: NDArray[np.float64],
+        lr: float,
+        mask: NDArray[np.bool_] | None = None,
+    ) -> None:
+        """Learn the target in window ``win`` of the crop (``mask``: its object mask)."""
+        ...
 
 
 def dense_score(
     feats: NDArray[np.float32],
     like: NDArray[np.float32],
-    template: TemplateModel,
+    matcher: DenseMatcher,
     w_color: float,
     w_template: float,
 ) -> NDArray[np.float32]:
     """Proposal map over window centres in [0, 1]: colour objectness (the likelihood inside a
-    target-sized window against the ring around it) and template correlation, weighted."""
-    tw, th = template.size
+    target-sized window against the ring around it) and the matcher's map, weighted."""
+    tw, th = matcher.size
     inner = cv2.boxFilter(like, -1, (tw, th), borderType=cv2.BORDER_CONSTANT)
     outer = cv2.boxFilter(like, -1, (2 * tw, 2 * th), borderType=cv2.BORDER_CONSTANT)
     ring = (4 * outer - inner) / 3
     total = w_color * np.clip(inner - 0.5 * ring, 0, 1)
     if w_template > 0:
-        ncc = np.zeros_like(like)
-        if feats.shape[1] >= th and feats.shape[2] >= tw:
-            r = template.correlation(feats)
-            ncc[th // 2 : th // 2 + r.shape[0], tw // 2 : tw // 2 + r.shape[1]] = np.clip(r, 0, 1)
-        total = total + w_template * ncc
+        total = total + w_template * matcher.response_map(feats)
     return np.asarray(total / (w_color + w_template), dtype=np.float32)
 
 

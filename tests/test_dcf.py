@@ -1,0 +1,129 @@
+"""The correlation filters (tosd_track.tracking.dcf): translation, learning rate, scale, and the
+tracker with ``template_model = "dcf"`` and ``scale_model = "dsst"``."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from tosd_track import ConfigError
+from tosd_track.config import TrackerConfig
+from tosd_track.tracker import Tracker
+from tosd_track.tracking.dcf import CorrelationFilter, ScaleFilter, dcf_features, gaussian_label
+
+from .test_tracker import _scene
+
+
+def _texture(size: tuple[int, int] = (200, 200), seed: int = 0) -> np.ndarray:
+    """Smooth random grey texture (uint8, full range)."""
+    rng = np.random.default_rng(seed)
+    img = cv2.GaussianBlur(rng.random(size).astype(np.float32), (0, 0), 2)
+    return np.asarray(cv2.normalize(img, None, 0, 255, cv2.NORM_MINMAX), dtype=np.uint8)
+
+
+def _peak(r: np.ndarray) -> tuple[int, int]:
+    y, x = np.unravel_index(int(np.argmax(r)), r.shape)
+    return int(x), int(y)
+
+
+def test_features_shape_and_range() -> None:
+    img = _texture((60, 80))
+    f = dcf_features(img, None)
+    assert f.shape == (10, 60, 80) and f.dtype == np.float32
+    assert f.min() >= -0.5 and f.max() <= 0.5
+    like = np.full((60, 80), 0.75, np.float32)
+    assert dcf_features(img, like).shape == (11, 60, 80)
+
+
+def test_gaussian_label_peaks_at_origin() -> None:
+    g = gaussian_label((9, 12), 2.0)
+    assert g[0, 0] == 1.0 and np.unravel_index(np.argmax(g), g.shape) == (0, 0)
+    assert g[1, 0] == pytest.approx(g[-1, 0]) and g[0, 1] == pytest.approx(g[0, -1])
+
+
+@pytest.mark.parametrize("shift", [(0, 0), (7, -5), (-11, 13), (20, 3)])
+def test_peak_follows_a_translated_pattern(shift: tuple[int, int]) -> None:
+    img = _texture()
+    flt = CorrelationFilter(dcf_features(img, None), (100.0, 100.0), (40, 40))
+    moved = np.roll(img, (shift[1], shift[0]), axis=(0, 1))
+    r = flt.response(dcf_features(moved, None))
+    assert r.shape == img.shape
+    assert _peak(r) == (100 + shift[0], 100 + shift[1])
+    assert r.max() == pytest.approx(1.0, abs=0.05)  # the training sample regresses onto the label
+
+
+def test_response_on_a_larger_crop_is_the_windowed_patch_response() -> None:
+    img = _texture((240, 260))
+    feats = dcf_features(img, None)
+    flt = CorrelationFilter(feats, (130.0, 120.0), (30, 40))
+    full = flt.response(feats)
+    # the response at one position is the filter dotted with the patch centred there
+    x, y = 90, 140
+    patch = feats[:, y - flt.ph // 2 : y + flt.ph // 2 + 1, x - flt.pw // 2 : x + flt.pw // 2 + 1]
+    assert full[y, x] == pytest.approx(float(np.sum(flt.spatial * patch)), rel=1e-3, abs=1e-4)
+
+
+def test_learning_rate_zero_keeps_the_filter() -> None:
+    img = _texture()
+    feats = dcf_features(img, None)
+    flt = CorrelationFilter(feats, (100.0, 100.0), (40, 40))
+    before = (flt.num.copy(), flt.den.copy(), flt.spatial.copy())
+    other = dcf_features(_texture(seed=3), None)
+    flt.update(other, (80.0, 90.0), 0.0)
+    assert np.array_equal(flt.num, before[0]) and np.array_equal(flt.den, before[1])
+    assert np.array_equal(flt.spatial, before[2])
+    flt.update(other, (80.0, 90.0), 0.5)
+    assert not np.array_equal(flt.num, before[0])
+
+
+def test_mask_confines_the_filter() -> None:
+    img = _texture()
+    feats = dcf_features(img, None)
+    mask = np.zeros(img.shape, bool)
+    mask[90:110, 85:115] = True
+    flt = CorrelationFilter(feats, (100.0, 100.0), (40, 40), mask=mask)
+    support = np.abs(flt.spatial).sum(axis=0) > 0
+    ys, xs = np.nonzero(support)
+    # inside the (dilated) mask, in patch coordinates (the patch's centre on (100, 100))
+    c = flt.pw // 2
+    assert xs.min() >= 85 - 100 + c - 10 and xs.max() <= 115 - 100 + c + 10
+    assert ys.min() >= 90 - 100 + c - 10 and ys.max() <= 110 - 100 + c + 10
+    moved = np.roll(img, (4, -6), axis=(0, 1))
+    assert _peak(flt.response(dcf_features(moved, None))) == (94, 104)
+
+
+@pytest.mark.parametrize("zoom", [1.0, 1.0609, 0.9426, 1.0927])
+def test_scale_filter_finds_a_known_scale_change(zoom: float) -> None:
+    img = cv2.cvtColor(_texture(), cv2.COLOR_GRAY2BGR)
+    sf = ScaleFilter(img, (100.0, 100.0), (40.0, 40.0), n=17, step=1.03)
+    m = np.array([[zoom, 0, 100 - 100 * zoom], [0, zoom, 100 - 100 * zoom]])
+    zoomed = cv2.warpAffine(img, m, (200, 200), flags=cv2.INTER_LINEAR)
+    # the nearest rung of the ladder
+    assert sf.estimate(zoomed, (100.0, 100.0), (40.0, 40.0)) == pytest.approx(zoom, rel=0.016)
+
+
+def test_config_keys_checked() -> None:
+    with pytest.raises(ConfigError, match="template_model must be one of ncc, dcf"):
+        TrackerConfig(template_model="mosse")
+    with pytest.raises(ConfigError, match="scale_model must be one of search, dsst"):
+        TrackerConfig(scale_model="pyramid")
+    with pytest.raises(ConfigError, match="dcf_lr must be in"):
+        TrackerConfig(dcf_lr=2.0)
+
+
+@pytest.mark.parametrize("mask", [False, True])
+def test_tracker_with_filters_tracks_and_is_deterministic(mask: bool) -> None:
+    frames, gt = _scene()
+    cfg = TrackerConfig(template_model="dcf", scale_model="dsst", dcf_mask=mask)
+    runs = []
+    for _ in range(2):
+        t = Tracker(cfg)
+        t.init(frames[0], tuple(gt[0]))
+        runs.append([t.update(f) for f in frames[1:]])
+    res = runs[0]
+    centres = np.array([[r.box[0] + r.box[2] / 2, r.box[1] + r.box[3] / 2] for r in res])
+    err = np.linalg.norm(centres - (gt[1:, :2] + gt[1:, 2:] / 2), axis=1)
+    assert np.median(err) < 4, err
+    assert all(0.8 < r.box[2] / 28 < 1.25 for r in res)  # the disc keeps its size
+    assert [r.box for r in runs[0]] == [r.box for r in runs[1]]
