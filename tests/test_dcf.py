@@ -10,7 +10,13 @@ import pytest
 from tosd_track import ConfigError
 from tosd_track.config import TrackerConfig
 from tosd_track.tracker import Tracker
-from tosd_track.tracking.dcf import CorrelationFilter, ScaleFilter, dcf_features, gaussian_label
+from tosd_track.tracking.dcf import (
+    CorrelationFilter,
+    FilterMatcher,
+    ScaleFilter,
+    dcf_features,
+    gaussian_label,
+)
 
 from .test_tracker import _scene
 
@@ -127,3 +133,17 @@ def test_tracker_with_filters_tracks_and_is_deterministic(mask: bool) -> None:
     assert np.median(err) < 4, err
     assert all(0.8 < r.box[2] / 28 < 1.25 for r in res)  # the disc keeps its size
     assert [r.box for r in runs[0]] == [r.box for r in runs[1]]
+
+
+@pytest.mark.parametrize("stride", [1, 2])
+@pytest.mark.parametrize("shift", [(0, 0), (6, -8), (-10, 4)])
+def test_matcher_map_peaks_on_the_moved_target(stride: int, shift: tuple[int, int]) -> None:
+    grey = _texture((121, 141))
+    like = np.full(grey.shape, 0.5, np.float32)
+    win = np.array([70 - 20, 60 - 15, 40, 30], float)  # centred on (70, 60)
+    m = FilterMatcher(grey, like, win, TrackerConfig(template_model="dcf", dcf_stride=stride))
+    moved = np.roll(grey, (shift[1], shift[0]), axis=(0, 1))
+    r = m.response_map(m.channels(moved, like))
+    assert r.shape == grey.shape and 0 <= r.min() and r.max() <= 1
+    px, py = _peak(r)
+    assert abs(px - (70 + shift[0])) <= stride - 1 and abs(py - (60 + shift[1])) <= stride - 1

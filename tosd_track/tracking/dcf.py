@@ -315,7 +315,8 @@ class FilterMatcher:
             return r
         h, w = self._shape
         m = np.array([[1 / self.stride, 0, 0], [0, 1 / self.stride, 0]])
-        out = cv2.warpAffine(r, m, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP  # out(x, y) = r(x / 2, y / 2)
+        out = cv2.warpAffine(r, m, (w, h), flags=flags, borderMode=cv2.BORDER_REPLICATE)
         return np.asarray(out, dtype=np.float32)
 
     def learn(
