@@ -263,6 +263,18 @@ class TrackerConfig:
             raise ConfigError(
                 f"config {self.name!r}: template_features must be 'grey' or 'gradient', got {self.template_features!r}"
             )
+        self._check_filters()
+        if self.w_shape + self.w_color <= 0:
+            raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
+        if self.w_color_map + self.w_template_map <= 0:
+            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
+        if self.max_search_factor < self.search_factor:
+            raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
+        if len(self.color_bins) != 3 or any(int(b) < 1 for b in self.color_bins):
+            raise ConfigError(f"config {self.name!r}: color_bins must be 3 positive integers")
+
+    def _check_filters(self) -> None:
+        """The correlation filters' keys (``template_model``, ``scale_model``, ``dcf_*``, ``dsst_*``)."""
         for key, allowed in (
             ("template_model", ("ncc", "dcf")),
             ("scale_model", ("search", "dsst")),
@@ -277,14 +289,6 @@ class TrackerConfig:
             )
         if self.dcf_padding < 1 or self.dsst_step <= 1:
             raise ConfigError(f"config {self.name!r}: dcf_padding must be >= 1 and dsst_step > 1")
-        if self.w_shape + self.w_color <= 0:
-            raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
-        if self.w_color_map + self.w_template_map <= 0:
-            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
-        if self.max_search_factor < self.search_factor:
-            raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
-        if len(self.color_bins) != 3 or any(int(b) < 1 for b in self.color_bins):
-            raise ConfigError(f"config {self.name!r}: color_bins must be 3 positive integers")
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], name: str, source: str) -> TrackerConfig:
