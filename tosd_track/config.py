@@ -143,6 +143,14 @@ class TrackerConfig:
     w_color_map: float = 1.0
     w_template_map: float = 1.0
     template_features: str = "gradient"
+    template_model: str = "ncc"
+    dcf_padding: float = 2.0
+    dcf_sigma: float = 0.1
+    dcf_lambda: float = 0.01
+    dcf_lr: float = 0.02
+    dcf_color: bool = True
+    dcf_mask: bool = False
+    dcf_stride: int = 2
     w_motion: float = 0.3
     w_shape: float = 0.2
     w_color: float = 0.8
@@ -174,6 +182,10 @@ class TrackerConfig:
     scale_lr: float = 0.15
     scale_penalty: float = 0.985
     scale_context: float = 0.0
+    scale_model: str = "search"
+    dsst_scales: int = 17
+    dsst_step: float = 1.03
+    dsst_lr: float = 0.025
     # model update and loss
     color_lr: float = 0.04
     template_lr: float = 0.015
@@ -187,6 +199,33 @@ class TrackerConfig:
     redetect_tiles: int = 1
 
     def __post_init__(self) -> None:
+        self._check_ranges()
+        if self.descriptor not in ("handcrafted", "learned"):
+            raise ConfigError(
+                f"config {self.name!r}: descriptor must be 'handcrafted' or 'learned', got {self.descriptor!r}"
+            )
+        from .descriptors.keypoints import DETECTORS
+
+        if self.salient_detector not in DETECTORS:
+            raise ConfigError(
+                f"config {self.name!r}: salient_detector must be one of {', '.join(DETECTORS)}, got {self.salient_detector!r}"
+            )
+        if self.template_features not in ("grey", "gradient"):
+            raise ConfigError(
+                f"config {self.name!r}: template_features must be 'grey' or 'gradient', got {self.template_features!r}"
+            )
+        self._check_filters()
+        if self.w_shape + self.w_color <= 0:
+            raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
+        if self.w_color_map + self.w_template_map <= 0:
+            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
+        if self.max_search_factor < self.search_factor:
+            raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
+        if len(self.color_bins) != 3 or any(int(b) < 1 for b in self.color_bins):
+            raise ConfigError(f"config {self.name!r}: color_bins must be 3 positive integers")
+
+    def _check_ranges(self) -> None:
+        """Numbers in their ranges: positive, in [0, 1], or >= 0."""
         positive = [
             "template_px",
             "search_factor",
@@ -197,6 +236,11 @@ class TrackerConfig:
             "shape_angular_bins",
             "shape_points",
             "scale_step",
+            "dcf_padding",
+            "dcf_sigma",
+            "dcf_lambda",
+            "dsst_scales",
+            "dsst_step",
         ]
         for k in positive:
             v = getattr(self, k)
@@ -216,6 +260,8 @@ class TrackerConfig:
             "lost_ratio",
             "update_ratio",
             "level_lr",
+            "dcf_lr",
+            "dsst_lr",
         ]
         for k in unit:
             v = getattr(self, k)
@@ -240,28 +286,23 @@ class TrackerConfig:
             v = getattr(self, k)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"config {self.name!r}: {k} must be >= 0, got {v!r}")
-        if self.descriptor not in ("handcrafted", "learned"):
-            raise ConfigError(
-                f"config {self.name!r}: descriptor must be 'handcrafted' or 'learned', got {self.descriptor!r}"
-            )
-        from .descriptors.keypoints import DETECTORS
 
-        if self.salient_detector not in DETECTORS:
+    def _check_filters(self) -> None:
+        """The correlation filters' keys (``template_model``, ``scale_model``, ``dcf_*``, ``dsst_*``)."""
+        for key, allowed in (
+            ("template_model", ("ncc", "dcf")),
+            ("scale_model", ("search", "dsst")),
+        ):
+            if getattr(self, key) not in allowed:
+                raise ConfigError(
+                    f"config {self.name!r}: {key} must be one of {', '.join(allowed)}, got {getattr(self, key)!r}"
+                )
+        if self.dcf_stride not in (1, 2):
             raise ConfigError(
-                f"config {self.name!r}: salient_detector must be one of {', '.join(DETECTORS)}, got {self.salient_detector!r}"
+                f"config {self.name!r}: dcf_stride must be 1 or 2, got {self.dcf_stride!r}"
             )
-        if self.template_features not in ("grey", "gradient"):
-            raise ConfigError(
-                f"config {self.name!r}: template_features must be 'grey' or 'gradient', got {self.template_features!r}"
-            )
-        if self.w_shape + self.w_color <= 0:
-            raise ConfigError(f"config {self.name!r}: w_shape + w_color must be > 0")
-        if self.w_color_map + self.w_template_map <= 0:
-            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
-        if self.max_search_factor < self.search_factor:
-            raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
-        if len(self.color_bins) != 3 or any(int(b) < 1 for b in self.color_bins):
-            raise ConfigError(f"config {self.name!r}: color_bins must be 3 positive integers")
+        if self.dcf_padding < 1 or self.dsst_step <= 1:
+            raise ConfigError(f"config {self.name!r}: dcf_padding must be >= 1 and dsst_step > 1")
 
     @classmethod
     def from_mapping(cls, data: dict[str, Any], name: str, source: str) -> TrackerConfig:

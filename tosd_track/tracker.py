@@ -30,11 +30,12 @@ from .motion import MotionModel
 from .segmentation import Segmenter, SuperpixelSegmenter
 from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
-from .tracking.describer import make_describer
+from .tracking.dcf import ScaleFilter, make_matcher
+from .tracking.describer import Describer, make_describer
 from .tracking.geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
-from .tracking.proposals import motion_prior
+from .tracking.proposals import DenseMatcher, motion_prior
 from .tracking.redetect import Redetector
-from .tracking.scale import search_scale
+from .tracking.scale import MAX_SCALE, MIN_SCALE, search_scale
 from .tracking.search import Candidates, Matcher
 from .tracking.state import TargetState
 
@@ -83,12 +84,78 @@ class _Target:
     grey: bool  # a grey video: colour statistics on the value channel only
     motion: MotionModel
     colour: ColourModel
-    template: TemplateModel
+    template: TemplateModel  # NCC templates: the scale search's
+    dense: DenseMatcher  # the proposals' appearance map: ``template`` or a correlation filter
+    scaler: ScaleFilter | None  # the DSST scale filter (``scale_model = "dsst"``)
     cues: CueFusion
     state: TargetState
     matcher: Matcher
     redetector: Redetector
     scale: float = 1.0  # the box is ``scale`` times the first one
+
+
+def _new_target(
+    cfg: TrackerConfig,
+    segmenter: Segmenter,
+    describer: Describer,
+    frame: NDArray[np.generic],
+    box: tuple[float, float, float, float] | NDArray[np.floating],
+) -> _Target:
+    """Everything ``init`` learns about the target in ``box`` of ``frame``."""
+    img = as_bgr(frame)
+    x, y, w, h = check_box(box, img.shape)
+    geo = WorkingGeometry.from_box(img.shape, (x, y, w, h), cfg.template_px)
+    grey_image = is_grey(img)
+    cx, cy = x + w / 2, y + h / 2
+    motion = MotionModel(
+        cx,
+        cy,
+        math.sqrt(w * h),
+        cfg.velocity_decay,
+        cfg.process_noise,
+        cfg.measurement_noise,
+        cfg.scale_noise,
+    )
+    crop, win = geo.search_crop(img, cx, cy, 1.0, cfg.search_factor)
+    idx = hsv_bin_index(crop, cfg.color_bins, grey_image)
+    colour = ColourModel(idx, win, int(np.prod(cfg.color_bins)))
+    grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+    template = TemplateModel(
+        TemplateModel.features_of(grey, cfg.template_features), win, cfg.template_features
+    )
+    like = colour.likelihood(idx)
+    dense = make_matcher(cfg, template, grey, like, win)
+    scaler = None
+    if cfg.scale_model == "dsst":
+        scaler = ScaleFilter(img, (cx, cy), (w, h), cfg.dsst_scales, cfg.dsst_step)
+    labels = segmenter.segment(crop)
+    desc, _ = describer.describe(crop, grey, idx, like, labels, np.array([win]), grey_image)
+    cues = CueFusion(
+        (desc[0][0], desc[1][0], desc[2][0]),
+        cfg.w_shape,
+        cfg.w_color,
+        cfg.cue_reliability,
+        cfg.reliability_lr,
+        cfg.template_lr,
+        weighted=cfg.descriptor == "handcrafted",
+    )
+    state = TargetState(
+        cfg.lost_threshold, cfg.update_threshold, cfg.lost_ratio, cfg.update_ratio, cfg.level_lr
+    )
+    matcher = Matcher(cfg, geo, grey_image, segmenter, describer)
+    return _Target(
+        geo,
+        grey_image,
+        motion,
+        colour,
+        template,
+        dense,
+        scaler,
+        cues,
+        state,
+        matcher,
+        Redetector(cfg, matcher),
+    )
 
 
 class Tracker:
@@ -118,63 +185,13 @@ class Tracker:
         box: tuple[float, float, float, float] | NDArray[np.floating],
     ) -> None:
         """Start tracking the object in ``box`` (``x, y, w, h`` float pixels) of ``frame``."""
-        cfg = self.config
-        img = as_bgr(frame)
-        x, y, w, h = check_box(box, img.shape)
-        geo = WorkingGeometry.from_box(img.shape, (x, y, w, h), cfg.template_px)
-        grey_image = is_grey(img)
-        cx, cy = x + w / 2, y + h / 2
-        motion = MotionModel(
-            cx,
-            cy,
-            math.sqrt(w * h),
-            cfg.velocity_decay,
-            cfg.process_noise,
-            cfg.measurement_noise,
-            cfg.scale_noise,
-        )
-        crop, win = geo.search_crop(img, cx, cy, 1.0, cfg.search_factor)
-        idx = hsv_bin_index(crop, cfg.color_bins, grey_image)
-        colour = ColourModel(idx, win, int(np.prod(cfg.color_bins)))
-        grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
-        template = TemplateModel(
-            TemplateModel.features_of(grey, cfg.template_features), win, cfg.template_features
-        )
-        like = colour.likelihood(idx)
-        labels = self.segmenter.segment(crop)
-        desc, _ = self.describer.describe(
-            crop, grey, idx, like, labels, np.array([win]), grey_image
-        )
-        cues = CueFusion(
-            (desc[0][0], desc[1][0], desc[2][0]),
-            cfg.w_shape,
-            cfg.w_color,
-            cfg.cue_reliability,
-            cfg.reliability_lr,
-            cfg.template_lr,
-            weighted=cfg.descriptor == "handcrafted",
-        )
-        state = TargetState(
-            cfg.lost_threshold, cfg.update_threshold, cfg.lost_ratio, cfg.update_ratio, cfg.level_lr
-        )
-        matcher = Matcher(cfg, geo, grey_image, self.segmenter, self.describer)
-        self._target = _Target(
-            geo,
-            grey_image,
-            motion,
-            colour,
-            template,
-            cues,
-            state,
-            matcher,
-            Redetector(cfg, matcher),
-        )
+        self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
         """Locate the target in the next frame."""
         if self._target is None:
             raise TrackerStateError("update() called before init()")
-        t, cfg = self._target, self.config
+        t = self._target
         img = t.geometry.check_frame(frame)
         # predict, and gate a search region around the prediction (wider while lost)
         pcx, pcy, _ = t.motion.predict()
@@ -183,7 +200,7 @@ class Tracker:
         # candidates from the dense cues (weighted by the motion prior), segmented into
         # class-free objects, described and matched against the target
         prior = motion_prior(crop.shape, self._prior_sigma(t))
-        models = (t.colour, t.template, t.cues)
+        models = (t.colour, t.dense, t.cues)
         cand, centre = t.matcher.evaluate(crop, *models, prior), (pcx, pcy)
         # lost a while: the whole frame, a few tiles a frame, for a confident match
         far = t.redetector.search(img, models, t.state.n_lost, t.scale, t.state.update_bar, cand)
@@ -195,10 +212,11 @@ class Tracker:
         cx, cy = t.geometry.to_frame(cand.found[best], cand.crop_shape, *centre, t.scale)
         if far is not None:
             t.motion.restart(cx, cy)
-        t.scale = search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
+        learns = t.state.learns(conf)
+        t.scale = self._rescale(t, img, cx, cy, learns)
         t.motion.update(cx, cy, t.scale)
         box = t.geometry.box(cx, cy, t.scale)
-        if t.state.learns(conf):
+        if learns:
             self._learn(t, cand)
         mask, offset = t.geometry.frame_mask(cand.masks[best], cand.wins[best], box)
         return TrackResult(box, conf, False, predicted, mask, offset)
@@ -219,6 +237,21 @@ class Tracker:
         size = 0.6 * math.sqrt(t.geometry.tw * t.geometry.th)
         return (size + t.motion.position_std * fe) * (1 + t.state.n_lost)
 
+    def _rescale(
+        self, t: _Target, img: NDArray[np.uint8], cx: float, cy: float, learns: bool
+    ) -> float:
+        """The new scale: the DSST scale filter's (learning from a confident frame), or the
+        three-scale search's."""
+        cfg = self.config
+        if t.scaler is None:
+            return search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
+        size0 = t.geometry.size0
+        factor = t.scaler.estimate(img, (cx, cy), (size0[0] * t.scale, size0[1] * t.scale))
+        new = float(np.clip(t.scale * factor, MIN_SCALE, MAX_SCALE))
+        if learns:
+            t.scaler.update(img, (cx, cy), (size0[0] * new, size0[1] * new), cfg.dsst_lr)
+        return new
+
     def _learn(self, t: _Target, cand: Candidates) -> None:
         """Learn from a confident frame: colours (strong other candidates as distractors), the
         running template, and the descriptors' templates and cue reliabilities."""
@@ -229,5 +262,7 @@ class Tracker:
             if cfg.use_topology and k != best and score[k] > score[best] - cfg.distractor_margin
         ]
         t.colour.update(cand.idx, wins[best], rivals, cfg.color_lr)
-        t.template.update(cand.feats, wins[best], cfg.template_lr)
+        t.dense.learn(cand.feats, wins[best], cfg.template_lr, cand.masks[best])
+        if t.dense is not t.template and t.scaler is None:  # the scale search's templates
+            t.template.update(t.template.features(cand.grey), wins[best], cfg.template_lr)
         t.cues.learn(cand.desc, best, wins, cand.cue_sims)

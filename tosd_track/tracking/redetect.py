@@ -19,9 +19,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..config import TrackerConfig
-from .appearance import ColourModel, TemplateModel
+from .appearance import ColourModel
 from .cues import CueFusion
 from .geometry import WorkingGeometry
+from .proposals import DenseMatcher
 from .search import Candidates, Matcher
 
 __all__ = ["Redetector", "accepts", "tile_centres"]
@@ -61,7 +62,7 @@ class Redetector:
     def search(
         self,
         img: NDArray[np.uint8],
-        models: tuple[ColourModel, TemplateModel, CueFusion],
+        models: tuple[ColourModel, DenseMatcher, CueFusion],
         n_lost: int,
         scale: float,
         bar: float,

@@ -14,11 +14,11 @@ from ..config import TrackerConfig
 from ..descriptors import hsv_bin_index
 from ..descriptors.objects import ObjectDescriptors
 from ..segmentation import Segmenter
-from .appearance import ColourModel, TemplateModel
+from .appearance import ColourModel
 from .cues import CueFusion
 from .describer import Describer
 from .geometry import WorkingGeometry
-from .proposals import dense_score, peaks
+from .proposals import DenseMatcher, dense_score, peaks
 
 __all__ = ["Candidates", "Matcher"]
 
@@ -26,8 +26,8 @@ __all__ = ["Candidates", "Matcher"]
 @dataclass(frozen=True, eq=False)
 class Candidates:
     """The candidates of one crop: their working-pixel centres, windows, descriptors, masks,
-    cue similarities and final scores, and the crop's per-pixel bins and template channels
-    (what the models learn from)."""
+    cue similarities and final scores, and the crop's per-pixel bins, appearance-map channels
+    and grey levels (what the models learn from)."""
 
     crop_shape: tuple[int, ...]
     found: list[tuple[int, int]]
@@ -38,6 +38,7 @@ class Candidates:
     score: NDArray[np.float64]
     feats: NDArray[np.float32]
     idx: NDArray[np.intp]
+    grey: NDArray[np.uint8]
 
     @property
     def best(self) -> int:
@@ -74,7 +75,7 @@ class Matcher:
         self,
         crop: NDArray[np.uint8],
         colour: ColourModel,
-        template: TemplateModel,
+        dense: DenseMatcher,
         cues: CueFusion,
         prior: NDArray[np.float64] | None,
     ) -> Candidates:
@@ -84,9 +85,10 @@ class Matcher:
         grey = np.asarray(cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
         idx = hsv_bin_index(crop, cfg.color_bins, self.grey_image)
         like = colour.likelihood(idx)
-        feats = template.features(grey)
-        dense = dense_score(feats, like, template, cfg.w_color_map, cfg.w_template_map)
-        total = dense.astype(np.float64)
+        feats = dense.channels(grey, like)
+        total = dense_score(feats, like, dense, cfg.w_color_map, cfg.w_template_map).astype(
+            np.float64
+        )
         if prior is not None:
             total = total * ((1 - cfg.w_motion) + cfg.w_motion * prior)
         found = peaks(total, geo.tw, geo.th, cfg.n_candidates)
@@ -96,4 +98,4 @@ class Matcher:
         cue_sims, sim = cues.match(desc)
         dense_at = np.array([total[int(py), int(px)] for px, py in found])
         score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
-        return Candidates(crop.shape, found, wins, desc, masks, cue_sims, score, feats, idx)
+        return Candidates(crop.shape, found, wins, desc, masks, cue_sims, score, feats, idx, grey)
