@@ -36,6 +36,7 @@ from .metrics.ope import score_sequence
 from .metrics.overlap import box_iou
 from .outputs import StagedFiles, output_folder
 from .progress import Progress
+from .results.otb import otb_result_text
 from .runner import OnePassSchedule, Step, init_box_at, run_frames
 from .scoring import frames_per_second
 from .tracker import Tracker
@@ -258,9 +259,7 @@ def _track(
             if stop.is_set():
                 raise KeyboardInterrupt
             raise FrameError(f"{source}: no frames to track")
-        staged.path(otb_path).write_text(
-            "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in tally.boxes)
-        )
+        staged.path(otb_path).write_text(otb_result_text(tally.boxes))
     boxes, lost, spent, interrupted = tally.boxes, tally.lost, tally.spent, tally.interrupted
     codec = writer.codec if writer is not None else None
     sr = pr = None

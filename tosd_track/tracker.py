@@ -27,7 +27,7 @@ from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
 from .errors import TrackerStateError
 from .motion import MotionModel
-from .segmentation import Segmenter, SuperpixelSegmenter
+from .segmentation import Segmenter, SuperpixelSegmenter, candidate_masks
 from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
 from .tracking.dcf import ScaleFilter, make_matcher
@@ -129,7 +129,9 @@ def _new_target(
     if cfg.scale_model == "dsst":
         scaler = ScaleFilter(img, (cx, cy), (w, h), cfg.dsst_scales, cfg.dsst_step)
     labels = segmenter.segment(crop)
-    desc, _ = describer.describe(crop, grey, idx, like, labels, np.array([win]), grey_image)
+    wins = np.array([win])
+    masks = candidate_masks(labels, like, wins, cfg.mask_likelihood)
+    desc = describer.describe(crop, grey, idx, masks, wins, grey_image)
     cues = CueFusion(
         (desc[0][0], desc[1][0], desc[2][0]),
         cfg.w_shape,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator, Mapping
 from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass, field
@@ -14,7 +15,14 @@ from numpy.typing import NDArray
 
 from ..errors import DatasetError, FrameError
 
-__all__ = ["IMAGE_SUFFIXES", "FrameList", "Sequence", "read_image", "select_sequences"]
+__all__ = [
+    "IMAGE_SUFFIXES",
+    "FrameList",
+    "Sequence",
+    "name_key",
+    "read_image",
+    "select_sequences",
+]
 
 # image files the readers pick up (lower-case suffixes)
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".tif", ".tiff", ".webp")
@@ -113,8 +121,10 @@ class Sequence:
         return f"Sequence({self.name!r}, {len(self)} frames, size={self.size})"
 
 
-def _name_key(name: str) -> str:
-    return "".join(c for c in name.lower() if c.isalnum())
+def name_key(name: str) -> str:
+    """A sequence name as it is matched: lower case, letters and digits only (``Jogging-1``,
+    ``jogging_1`` and ``JOGGING1`` match)."""
+    return re.sub(r"[^0-9a-z]", "", name.lower())
 
 
 def select_sequences(
@@ -127,9 +137,9 @@ def select_sequences(
     """
     if not names:
         return list(sequences)
-    keys = {_name_key(n): n for n in names}
-    have = {_name_key(s.name) for s in sequences}
+    keys = {name_key(n): n for n in names}
+    have = {name_key(s.name) for s in sequences}
     unknown = sorted(n for k, n in keys.items() if k not in have)
     if unknown:
         raise DatasetError(f"unknown sequences: {', '.join(unknown)}")
-    return [s for s in sequences if _name_key(s.name) in keys]
+    return [s for s in sequences if name_key(s.name) in keys]

@@ -7,13 +7,13 @@ there too.
 from __future__ import annotations
 
 import os
-import re
 import tempfile
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..datasets.sequence import name_key
 from ..datasets.textio import parse_number_lines, read_lines
 from ..errors import ResultFormatError
 
@@ -21,14 +21,11 @@ __all__ = [
     "find_result_file",
     "find_result_folder",
     "holds_otb_results",
+    "otb_result_text",
     "read_otb_result",
     "read_times",
     "write_otb_result",
 ]
-
-
-def _key(name: str) -> str:
-    return re.sub(r"[^0-9a-z]", "", name.lower())
 
 
 def _matching(folder: Path, seq_name: str, suffix: str, want_dir: bool) -> list[Path]:
@@ -36,7 +33,7 @@ def _matching(folder: Path, seq_name: str, suffix: str, want_dir: bool) -> list[
 
     Hidden names are never results (macOS ``._Seq.txt``, our own ``.Seq.txt.<x>.tmp``).
     """
-    want = _key(seq_name)
+    want = name_key(seq_name)
     try:
         entries = sorted(folder.iterdir())
     except OSError:  # not a folder, or unreadable: nothing matches
@@ -46,7 +43,7 @@ def _matching(folder: Path, seq_name: str, suffix: str, want_dir: bool) -> list[
         for p in entries
         if not p.name.startswith(".")
         and p.name.endswith(suffix)
-        and _key(p.name[: len(p.name) - len(suffix)]) == want
+        and name_key(p.name[: len(p.name) - len(suffix)]) == want
         and (p.is_dir() if want_dir else p.is_file())
     ]
 
@@ -131,8 +128,14 @@ def write_otb_result(
             tracker_dir / "times" / f"{seq_name}_time.txt",
             "".join(f"{t:.6f}\n" for t in np.asarray(times, dtype=np.float64).ravel()),
         )
-    atomic_write_text(path, "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in b))
+    atomic_write_text(path, otb_result_text(b))
     return path
+
+
+def otb_result_text(boxes: ArrayLike) -> str:
+    """Boxes ``(N, 4)`` as a one-pass result file's text: ``x,y,w,h`` per line, 4 decimals."""
+    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    return "".join(f"{x:.4f},{y:.4f},{w:.4f},{h:.4f}\n" for x, y, w, h in b)
 
 
 def holds_otb_results(folder: Path) -> bool:

@@ -9,25 +9,23 @@ from numpy.typing import NDArray
 
 from ..config import TrackerConfig
 from ..descriptors.objects import ObjectDescriptors, describe_masks
-from ..segmentation import candidate_masks
 
 __all__ = ["Describer", "HandcraftedDescriber", "LearnedDescriber", "make_describer"]
 
 
 class Describer(Protocol):
-    """Object masks ``(K, H, W)`` of candidate windows ``(K, 4)`` in a crop, and their
-    (shape, colour, fused) descriptors, each ``(K, D)`` of unit rows."""
+    """The (shape, colour, fused) descriptors, each ``(K, D)`` of unit rows, of the object masks
+    ``(K, H, W)`` of candidate windows ``(K, 4)`` in a crop."""
 
     def describe(
         self,
         crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
-        like: NDArray[np.float32],
-        labels: NDArray[np.int32],
+        masks: NDArray[np.bool_],
         wins: NDArray[np.float64],
         grey_image: bool,
-    ) -> tuple[ObjectDescriptors, NDArray[np.bool_]]: ...
+    ) -> ObjectDescriptors: ...
 
 
 class HandcraftedDescriber:
@@ -41,13 +39,11 @@ class HandcraftedDescriber:
         crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
-        like: NDArray[np.float32],
-        labels: NDArray[np.int32],
+        masks: NDArray[np.bool_],
         wins: NDArray[np.float64],
         grey_image: bool,
-    ) -> tuple[ObjectDescriptors, NDArray[np.bool_]]:
-        masks = candidate_masks(labels, like, wins, self.config.mask_likelihood)
-        return describe_masks(grey, idx, masks, wins, self.config, grey_image), masks
+    ) -> ObjectDescriptors:
+        return describe_masks(grey, idx, masks, wins, self.config, grey_image)
 
 
 class LearnedDescriber:
@@ -68,16 +64,14 @@ class LearnedDescriber:
         crop: NDArray[np.uint8],
         grey: NDArray[np.uint8],
         idx: NDArray[np.intp],
-        like: NDArray[np.float32],
-        labels: NDArray[np.int32],
+        masks: NDArray[np.bool_],
         wins: NDArray[np.float64],
         grey_image: bool,
-    ) -> tuple[ObjectDescriptors, NDArray[np.bool_]]:
-        masks = candidate_masks(labels, like, wins, self.config.mask_likelihood)
+    ) -> ObjectDescriptors:
         with self._torch.no_grad():
             out = self._model(*self._prepare(crop, masks, wins, self.config, grey_image))
         parts = (out.shape, out.color, out.fused)
-        return ObjectDescriptors(*(t.numpy().astype(np.float64) for t in parts)), masks
+        return ObjectDescriptors(*(t.numpy().astype(np.float64) for t in parts))
 
 
 def make_describer(config: TrackerConfig) -> Describer:

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from ..config import TrackerConfig
 from ..descriptors import hsv_bin_index
 from ..descriptors.objects import ObjectDescriptors
-from ..segmentation import Segmenter
+from ..segmentation import Segmenter, candidate_masks
 from .appearance import ColourModel
 from .cues import CueFusion
 from .describer import Describer
@@ -94,7 +94,8 @@ class Matcher:
         found = peaks(total, geo.tw, geo.th, cfg.n_candidates)
         wins = geo.windows(found)
         labels = self.segmenter.segment(crop)
-        desc, masks = self.describer.describe(crop, grey, idx, like, labels, wins, self.grey_image)
+        masks = candidate_masks(labels, like, wins, cfg.mask_likelihood)
+        desc = self.describer.describe(crop, grey, idx, masks, wins, self.grey_image)
         cue_sims, sim = cues.match(desc)
         dense_at = np.array([total[int(py), int(px)] for px, py in found])
         score = (1 - cfg.w_descriptor) * dense_at + cfg.w_descriptor * sim
