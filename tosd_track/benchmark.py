@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import os
 import signal
 import sys
@@ -41,6 +42,7 @@ from .scoring import frames_per_second
 from .threads import single_thread
 
 __all__ = [
+    "DEFAULT_STACK",
     "BenchConfig",
     "Executor",
     "LocalExecutor",
@@ -49,6 +51,17 @@ __all__ = [
     "run_benchmark",
     "tracker_folder",
 ]
+
+#: the stack ``bench vot`` runs without ``--stack``: VOT2018's supervised baseline
+DEFAULT_STACK = "vot2018/shortterm"
+
+
+class Runnable(Protocol):
+    """What a task runs: an evaluation protocol or one experiment of a toolkit stack."""
+
+    def run(self, tracker: Any, seq: Sequence, tracker_dir: Path, repetition: int) -> Any: ...
+
+    def is_finished(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -73,6 +86,10 @@ class BenchConfig:
         init: VOT: how a polygon becomes the initial box, ``"vot"`` (its bounding rectangle,
             as the official VOT toolkit initialises a rectangle tracker) or ``"pysot"`` (pysot's
             area-preserving box); see :data:`~tosd_track.runner.InitRule`.
+        stack: VOT: the toolkit's stack whose experiments run: ``"vot2018/shortterm"`` (the
+            supervised baseline above) or one of :data:`~tosd_track.experiments.STACKS`
+            (``vot2020/shortterm``, ``vot2022/longterm``...), scored by
+            :func:`~tosd_track.stack_scoring.score_stack`.
     """
 
     kind: Kind
@@ -89,8 +106,17 @@ class BenchConfig:
     interval: tuple[int, int] = (100, 356)
     compare: Path | None = None
     init: InitRule = "vot"
+    stack: str = DEFAULT_STACK
 
     def __post_init__(self) -> None:
+        if self.stack != DEFAULT_STACK:
+            from .experiments import stack_for
+
+            stack_for(self.stack)  # a known stack
+            if self.kind != "vot":
+                raise ConfigError(f"--stack {self.stack} runs on a VOT dataset: bench vot DATA")
+            if self.compare is not None:
+                raise ConfigError("--compare takes one-pass or VOT2018 results, not a stack's")
         protocol_for(self.kind)  # a known kind
         if not self.trackers:
             raise ConfigError("no trackers to run")
@@ -174,9 +200,10 @@ class Task:
 
     tracker: str
     sequence: Sequence
-    protocol: EvalProtocol
+    protocol: Runnable
     out: Path
     repetition: int = 1
+    experiment: str = ""  # a stack's experiment, where the task runs one
 
     @property
     def tracker_dir(self) -> Path:
@@ -201,7 +228,8 @@ class Executor(Protocol):
 
 
 def _log_path(task: Task) -> Path:
-    return task.out / "logs" / tracker_folder(task.tracker) / f"{task.sequence.name}.log"
+    logs = task.out / "logs" / tracker_folder(task.tracker)
+    return (logs / task.experiment if task.experiment else logs) / f"{task.sequence.name}.log"
 
 
 def _failed(task: Task, message: str, details: str) -> TaskResult:
@@ -213,7 +241,12 @@ def _failed(task: Task, message: str, details: str) -> TaskResult:
         message += f" (log not written: {exc.strerror or exc})"
     else:
         message += f" (log: {log})"
-    return TaskResult(task.tracker, task.sequence.name, False, message)
+    return TaskResult(task.tracker, _task_name(task), False, message)
+
+
+def _task_name(task: Task) -> str:
+    """The run's name in progress lines and failures: the sequence (``experiment/sequence``)."""
+    return f"{task.experiment}/{task.sequence.name}" if task.experiment else task.sequence.name
 
 
 def run_task(task: Task) -> TaskResult:
@@ -231,7 +264,7 @@ def run_task(task: Task) -> TaskResult:
         _log_path(task).unlink(missing_ok=True)
     return TaskResult(
         task.tracker,
-        task.sequence.name,
+        _task_name(task),
         True,
         frames=run.frames,
         tracker_seconds=run.seconds,
@@ -350,6 +383,8 @@ def run_benchmark(
 ) -> dict[str, Any]:
     """Run the benchmark, write ``<out>/report.json`` (and tables, plots); return the report."""
     say = log or _to_stderr
+    if cfg.stack != DEFAULT_STACK:
+        return _run_stack(cfg, executor, say)
     protocol = cfg.protocol
     sequences = select_sequences(protocol.load(cfg.data, cfg.gt), cfg.sequences)
     tasks = [
@@ -359,16 +394,57 @@ def run_benchmark(
         for r in range(1, protocol.repetitions + 1)
     ]
     with output_folder(cfg.out):
-        return _run_locked(cfg, sequences, tasks, executor, say)
+        failed = _run_locked(cfg, tasks, executor, say)
+        return _report(cfg, sequences, failed)
+
+
+def _run_stack(cfg: BenchConfig, executor: Executor | None, say: Any) -> dict[str, Any]:
+    """Every experiment of the stack ``cfg.stack`` for every tracker and sequence, then
+    :func:`~tosd_track.stack_scoring.score_stack` over the run's results."""
+    import warnings
+
+    from .datasets import load_vot
+    from .experiments import stack_for
+    from .stack_scoring import score_stack, write_stack_plots
+
+    stack = stack_for(cfg.stack)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sequences = select_sequences(load_vot(cfg.data), cfg.sequences)
+    for exp in stack.experiments:  # refused before anything runs
+        for seq in sequences:
+            exp.check(seq)
+    with output_folder(cfg.out):
+        tasks = [
+            Task(t, exp.prepare(s, cfg.out / "cache"), exp, cfg.out, r, exp.name)
+            for t in cfg.trackers
+            for exp in stack.experiments
+            for s in sequences
+            for r in range(1, getattr(exp, "repetitions", 1) + 1)
+        ]
+        failed = _run_locked(cfg, tasks, executor, say)
+        report = score_stack(
+            cfg.stack,
+            cfg.out / "results",
+            cfg.data,
+            trackers={tracker_folder(t): t for t in cfg.trackers},
+            failed=failed,
+            sequences=[s.name for s in sequences],
+            allow_empty=True,
+        )
+        atomic_write_text(cfg.out / "report.json", json.dumps(report, indent=1) + "\n")
+        write_stack_plots(report, cfg.out)
+        return report
 
 
 def _run_locked(
     cfg: BenchConfig,
-    sequences: list[Sequence],
     tasks: list[Task],
     executor: Executor | None,
     say: Any,
-) -> dict[str, Any]:
+) -> dict[str, dict[str, str]]:
+    """Run the tasks not finished yet (all with ``force``); the failures, tracker -> run ->
+    why, earlier runs' included."""
     # longest sequences first, so that no worker is left alone with a long one at the end
     todo = sorted(
         (
@@ -387,7 +463,7 @@ def _run_locked(
     results = (executor or LocalExecutor(cfg.workers)).run(todo)
     # one bar over the frames of all runs (on a terminal, when printing to stderr), the
     # per-run lines above it
-    lengths = {t.sequence.name: len(t.sequence) for t in todo}
+    lengths = {_task_name(t): len(t.sequence) for t in todo}
     bar = Progress(
         sum(len(t.sequence) for t in todo),
         f"bench {cfg.kind} [0/{len(todo)} runs]",
@@ -426,9 +502,10 @@ def _run_locked(
     # earlier runs' failures (logs left in place) are still failures
     for t in cfg.trackers:
         logs = cfg.out / "logs" / tracker_folder(t)
-        for p in sorted(logs.glob("*.log")) if logs.is_dir() else []:
-            failed.setdefault(t, {}).setdefault(p.stem, f"failed (log: {p})")
-    return _report(cfg, sequences, failed)
+        for p in sorted(logs.rglob("*.log")) if logs.is_dir() else []:
+            run = p.relative_to(logs).with_suffix("").as_posix()
+            failed.setdefault(t, {}).setdefault(run, f"failed (log: {p})")
+    return failed
 
 
 def _report(

@@ -28,12 +28,14 @@ _GRID = "#dddddd"
 
 @dataclass(frozen=True)
 class Curve:
-    """One line: ``x`` and ``y`` (NaN breaks the line), its legend label and ``#rrggbb``."""
+    """One line: ``x`` and ``y`` (NaN breaks the line), its legend label and ``#rrggbb``;
+    ``markers``: a dot at every point and no line (a scatter, e.g. VOT's A-R plot)."""
 
     x: NDArray[np.float64]
     y: NDArray[np.float64]
     label: str
     color: str
+    markers: bool = False
 
 
 @dataclass(frozen=True)
@@ -177,6 +179,12 @@ def _svg_panel(chart: Chart, x0: float) -> list[str]:
     out = _svg_axes(f)
     for curve in chart.curves:
         for run in _runs(f.x(curve.x), f.y(curve.y)):
+            if curve.markers:
+                out += [
+                    f'<circle cx="{px:.1f}" cy="{py:.1f}" r="4" fill="{curve.color}"/>'
+                    for px, py in run
+                ]
+                continue
             points = " ".join(f"{px:.1f},{py:.1f}" for px, py in run)
             out.append(
                 f'<polyline points="{points}" fill="none" stroke="{curve.color}" stroke-width="1.5"/>'
@@ -246,6 +254,11 @@ class _Canvas:
         cv2.polylines(
             self.img, [poly], False, _bgr(color), max(1, round(width * _SCALE)), cv2.LINE_AA
         )
+
+    def dot(self, x: float, y: float, radius: float, color: str) -> None:
+        import cv2
+
+        cv2.circle(self.img, self._p(x, y), round(radius * _SCALE), _bgr(color), -1, cv2.LINE_AA)
 
     def rect(self, x: float, y: float, w: float, h: float, color: str, alpha: float = 1.0) -> None:
         import cv2
@@ -335,7 +348,11 @@ def _png_panel(cv: _Canvas, chart: Chart, x0: float) -> None:
     _png_axes(cv, f)
     for curve in chart.curves:
         for run in _runs(f.x(curve.x), f.y(curve.y)):
-            cv.line(run, curve.color, 1.5)
+            if curve.markers:
+                for px, py in run:
+                    cv.dot(px, py, 4, curve.color)
+            else:
+                cv.line(run, curve.color, 1.5)
     rows = _legend_entries(chart)
     if not rows:
         return

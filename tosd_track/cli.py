@@ -8,7 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 from . import __version__
 from .errors import ConfigError, TosdError
@@ -135,18 +135,30 @@ def _score_conventions(args: argparse.Namespace) -> int:
 
 
 def _score_stack(args: argparse.Namespace, out: str) -> int:
-    from .stack_scoring import score_stack, stack_table
+    from .stack_scoring import score_stack
 
     if args.kind != "vot" or args.data is None:
         raise ConfigError(
             "--stack scores VOT results: tosd-track score vot --stack NAME --data DIR"
         )
-    report = score_stack(args.stack, args.results, args.data, out)
+    return _stack_outcome(score_stack(args.stack, args.results, args.data, out), out)
+
+
+def _stack_outcome(report: dict[str, Any], out: str, bench: bool = False) -> int:
+    """Print a stack report's table and warnings; 1 when a bench's every run failed."""
+    from .stack_scoring import stack_table
+
     print(stack_table(report))
     for name, per_exp in report["not_scored"].items():
         for exp, why in per_exp.items():
             print(f"warning: {name} not scored on {exp}: {why}", file=sys.stderr)
+    for name, runs in report.get("failed", {}).items():
+        for run, why in runs.items():
+            print(f"warning: {name} failed on {run}: {why}", file=sys.stderr)
     print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
+    if bench and not report["trackers"]:
+        print(f"tosd-track: error: every run failed (logs in {out}/logs)", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -166,6 +178,7 @@ def _bench(args: argparse.Namespace) -> int:
         "convention": args.convention,
         "compare": args.compare,
         "init": args.init,
+        "stack": args.stack,
     }
     if args.config:
         cfg = BenchConfig.from_toml(args.config, **flags)
@@ -183,6 +196,8 @@ def _bench(args: argparse.Namespace) -> int:
 
         executor = RayExecutor(args.ray_address)
     report = run_benchmark(cfg, executor)
+    if report.get("schema") == "tosd-track-stack-report":
+        return _stack_outcome(report, str(cfg.out), bench=True)
     print(cfg.protocol.table(report, per_sequence=not args.summary))
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
@@ -441,6 +456,13 @@ def _add_bench(sub: Subparsers) -> None:
         "(vot, the default) or pysot's area-preserving box (pysot)",
     )
     be.add_argument("--compare", help="published results (pysot layout) to add as rows")
+    be.add_argument(
+        "--stack",
+        help="VOT: the toolkit's stack to run, every experiment of it (vot2018/shortterm, the "
+        "default: the supervised baseline; vot2020/shortterm ... vot2022/shortterm and "
+        "vot2022/shorttermbox: baseline, realtime, unsupervised on a dataset with anchor.value; "
+        "vot2018/longterm ... vot2022/longterm: longterm and redetection)",
+    )
     be.add_argument(
         "--config",
         metavar="FILE",

@@ -8,12 +8,14 @@ every following frame, toward the last frame or back toward the first, with no r
 trajectory starts with the initialisation code ``1``; then each frame's box (``output =
 "rectangle"``) or the tracker's mask where it has one and its box elsewhere (``"mask"``). Runs are
 written as the toolkit's ``<seq>_<anchor:08d>.bin`` with the per-frame seconds in
-``<seq>_<anchor:08d>_time.value``.
+``<seq>_<anchor:08d>_time.value`` and the tracker's confidence in ``..._confidence.value``.
+:func:`run_from` makes one run from any frame; an unsupervised run is the run from frame 0.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -25,13 +27,21 @@ from .datasets import Sequence
 from .errors import DatasetError
 from .masks import MaskRegion
 from .metrics.multistart import anchor_frames, run_frames
-from .region_list import RegionList
-from .results.multistart import multistart_run_name, write_multistart_run
-from .results.otb import atomic_write_text
+from .realtime import Realtime, RealtimeTracker, frame_interval
+from .region_list import RegionList, region_binary
+from .results.multistart import multistart_run_name
+from .results.otb import atomic_write_bytes, atomic_write_text
 from .runner import OnePassSchedule, SingleTracker, init_box_at
 from .runner import run_frames as run_schedule
 
-__all__ = ["MultistartRun", "Output", "run_multistart", "write_multistart_runs"]
+__all__ = [
+    "MultistartRun",
+    "Output",
+    "run_from",
+    "run_multistart",
+    "write_multistart_runs",
+    "write_run",
+]
 
 #: what a run records per frame: the tracker's box, or its mask where it has one
 Output = Literal["rectangle", "mask"]
@@ -39,12 +49,14 @@ Output = Literal["rectangle", "mask"]
 
 @dataclass(frozen=True, eq=False)
 class MultistartRun:
-    """One run: its anchor frame (0-based), direction, trajectory and per-frame seconds."""
+    """One run: its start frame (0-based), direction, trajectory, per-frame seconds and the
+    tracker's per-frame confidence (NaN where it gives none: the initialisation frame)."""
 
     anchor: int
     reverse: bool
     regions: RegionList
     seconds: NDArray[np.float64]
+    confidence: NDArray[np.float64]
 
 
 def _frames(seq: Sequence, order: NDArray[np.int64]) -> Iterator[NDArray[np.uint8]]:
@@ -60,43 +72,89 @@ def _region(result: Any, output: Output) -> NDArray[np.float64] | MaskRegion:
     return np.asarray(result.box, dtype=np.float64)
 
 
-def run_multistart(
-    tracker: SingleTracker, seq: Sequence, output: Output = "rectangle"
-) -> list[MultistartRun]:
-    """Every anchor's run of ``tracker`` on ``seq`` (see the module docstring).
+def run_from(
+    tracker: SingleTracker,
+    seq: Sequence,
+    start: int = 0,
+    reverse: bool = False,
+    output: Output = "rectangle",
+    realtime: Realtime | None = None,
+    timer: Callable[[], float] = time.perf_counter,
+) -> MultistartRun:
+    """One run of ``tracker`` on ``seq``, initialised on frame ``start`` with the toolkit's
+    rectangle of the ground truth and updated to the last frame (``reverse``: to the first).
 
-    A sequence without anchors, or an anchor frame without a target, is a :class:`DatasetError`.
+    ``realtime`` applies the real-time rule (:mod:`tosd_track.realtime`) with the frame interval
+    of the sequence's ``fps`` metadata, timed by ``timer``. A start frame without a target is a
+    :class:`DatasetError`.
     """
+    if output not in ("rectangle", "mask"):
+        raise ValueError(f"output must be 'rectangle' or 'mask', got {output!r}")
+    box = init_box_at(seq, start, "vot")
+    if box is None:
+        raise DatasetError(f"sequence {seq.name}: frame {start} has no target to start from")
+    runner: SingleTracker = tracker
+    if realtime is not None:
+        interval = frame_interval(realtime, seq.meta)
+        runner = RealtimeTracker(tracker, interval, realtime.grace, timer)
+    order = run_frames(len(seq), start, reverse)
+    items: list[int | NDArray[np.float64] | MaskRegion] = []
+    seconds = np.zeros(len(order))
+    confidence = np.full(len(order), np.nan)
+    for step in run_schedule(runner, _frames(seq, order), OnePassSchedule(box)):
+        if step.result is None:
+            items.append(1)
+        else:
+            items.append(_region(step.result, output))
+            confidence[step.index] = float(getattr(step.result, "score", np.nan))
+        seconds[step.index] = (
+            runner.seconds if isinstance(runner, RealtimeTracker) else step.seconds
+        )
+    return MultistartRun(start, reverse, RegionList.build(items), seconds, confidence)
+
+
+def run_multistart(
+    tracker: SingleTracker,
+    seq: Sequence,
+    output: Output = "rectangle",
+    realtime: Realtime | None = None,
+    timer: Callable[[], float] = time.perf_counter,
+) -> list[MultistartRun]:
+    """Every anchor's run of ``tracker`` on ``seq`` (see the module docstring and
+    :func:`run_from`). A sequence without anchors, or an anchor frame without a target, is a
+    :class:`DatasetError`."""
     if output not in ("rectangle", "mask"):
         raise ValueError(f"output must be 'rectangle' or 'mask', got {output!r}")
     forward, backward = anchor_frames(seq.values.get("anchor", np.zeros(len(seq))))
     if not forward and not backward:
         raise DatasetError(f"sequence {seq.name}: no anchor frames (anchor.value) for multistart")
-    runs = []
-    for a, reverse in [(f, False) for f in forward] + [(b, True) for b in backward]:
-        box = init_box_at(seq, a, "vot")
-        if box is None:
-            raise DatasetError(f"sequence {seq.name}: anchor frame {a} has no target to start from")
-        order = run_frames(len(seq), a, reverse)
-        items: list[int | NDArray[np.float64] | MaskRegion] = []
-        seconds = np.zeros(len(order))
-        for step in run_schedule(tracker, _frames(seq, order), OnePassSchedule(box)):
-            items.append(1 if step.result is None else _region(step.result, output))
-            seconds[step.index] = step.seconds
-        runs.append(MultistartRun(a, reverse, RegionList.build(items), seconds))
-    return runs
+    return [
+        run_from(tracker, seq, a, reverse, output, realtime, timer)
+        for a, reverse in [(f, False) for f in forward] + [(b, True) for b in backward]
+    ]
+
+
+def _value_lines(values: NDArray[np.float64], fmt: str) -> str:
+    """A ``.value`` file: one line per frame, blank where the value is NaN (as the toolkit
+    writes a property a frame lacks)."""
+    return "".join(f"{v:{fmt}}\n" if np.isfinite(v) else "\n" for v in values)
+
+
+def write_run(folder: str | Path, name: str, run: MultistartRun) -> Path:
+    """Write a run as the toolkit does: ``<name>.bin`` with ``<name>_time.value`` and
+    ``<name>_confidence.value`` beside it, each atomically, the trajectory last (its presence
+    means the run is complete)."""
+    folder = Path(folder)
+    atomic_write_text(folder / f"{name}_time.value", _value_lines(run.seconds, ".6f"))
+    atomic_write_text(folder / f"{name}_confidence.value", _value_lines(run.confidence, ".6g"))
+    path = folder / f"{name}.bin"
+    atomic_write_bytes(path, region_binary(run.regions))
+    return path
 
 
 def write_multistart_runs(
     tracker_dir: str | Path, seq: Sequence, runs: list[MultistartRun], experiment: str = "baseline"
 ) -> list[Path]:
-    """Write the runs in the toolkit's layout, each file atomically, times first."""
-    paths = []
-    for run in runs:
-        folder = Path(tracker_dir) / experiment / seq.name
-        name = multistart_run_name(seq.name, run.anchor)
-        atomic_write_text(folder / f"{name}_time.value", "".join(f"{t:.6f}\n" for t in run.seconds))
-        paths.append(
-            write_multistart_run(tracker_dir, seq.name, run.anchor, run.regions, experiment)
-        )
-    return paths
+    """Write the runs in the toolkit's layout (``<experiment>/<seq>/<seq>_<anchor:08d>``)."""
+    folder = Path(tracker_dir) / experiment / seq.name
+    return [write_run(folder, multistart_run_name(seq.name, r.anchor), r) for r in runs]

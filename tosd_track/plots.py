@@ -10,6 +10,7 @@ report's order) on every plot and on the page's thumbnails.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -22,12 +23,15 @@ from .charts import Chart, Curve
 __all__ = [
     "OPE_PLOTS",
     "Figure",
+    "ar_figure",
     "attribute_figure",
     "eao_figure",
+    "f_figure",
     "figure_svg",
     "ope_figure",
     "plot_eao",
     "plot_ope",
+    "pr_figure",
     "tracker_colors",
 ]
 
@@ -130,7 +134,7 @@ def attribute_figure(report: Mapping[str, Any], attribute: str) -> Figure:
     )
 
 
-def eao_figure(report: Mapping[str, Any]) -> Figure:
+def eao_figure(report: Mapping[str, Any], title: str = "EAO curve") -> Figure:
     """Expected average overlap against sequence length, the interval shaded."""
     tr = report["trackers"]
     colors = tracker_colors(tr)
@@ -150,7 +154,7 @@ def eao_figure(report: Mapping[str, Any]) -> Figure:
     return (
         Chart(
             tuple(curves),
-            "EAO curve",
+            title,
             "Sequence length (frames)",
             "Expected average overlap",
             xlim=(0.0, float(max(longest, band[1] if band else 0))),
@@ -159,6 +163,50 @@ def eao_figure(report: Mapping[str, Any]) -> Figure:
             band_label="EAO interval" if band else "",
         ),
     )
+
+
+def ar_figure(report: Mapping[str, Any], title: str = "A-R plot") -> Figure:
+    """VOT's accuracy-robustness plot: one dot per tracker, robustness across, accuracy up."""
+    tr = report["trackers"]
+    colors = tracker_colors(tr)
+    curves = tuple(
+        Curve(
+            np.array([float(tr[n]["robustness"])]),
+            np.array([float(tr[n]["accuracy"])]),
+            f"{n} [A {tr[n]['accuracy']:.3f}, R {tr[n]['robustness']:.3f}]",
+            colors[n],
+            markers=True,
+        )
+        for n in sorted(tr, key=lambda n: -(tr[n].get("eao") or 0))
+    )
+    return (Chart(curves, title, "Robustness", "Accuracy", xlim=(0.0, 1.0), legend="lower left"),)
+
+
+def pr_figure(report: Mapping[str, Any], title: str = "Precision-recall") -> Figure:
+    """VOT-LT's tracking precision against tracking recall over the confidence thresholds, the
+    maximum-F point of each tracker in its legend label."""
+    tr = report["trackers"]
+    colors = tracker_colors(tr)
+    curves = []
+    for n in sorted(tr, key=lambda n: -tr[n]["f"]):
+        pr = np.asarray(tr[n]["pr_curve"], dtype=np.float64).reshape(-1, 2)
+        curves.append(Curve(pr[:, 0], pr[:, 1], f"{n} [F {tr[n]['f']:.3f}]", colors[n]))
+    return (Chart(tuple(curves), title, "Recall", "Precision", xlim=(0.0, 1.0)),)
+
+
+def f_figure(report: Mapping[str, Any], title: str = "F-score") -> Figure:
+    """VOT-LT's F-score against the confidence threshold (the finite thresholds)."""
+    tr = report["trackers"]
+    colors = tracker_colors(tr)
+    curves, lo, hi = [], math.inf, -math.inf
+    for n in sorted(tr, key=lambda n: -tr[n]["f"]):
+        t = np.array([np.nan if v is None else v for v in tr[n]["thresholds"]], dtype=float)
+        f = np.array([np.nan if v is None else v for v in tr[n]["f_curve"]], dtype=float)
+        if np.isfinite(t).any():
+            lo, hi = min(lo, float(np.nanmin(t))), max(hi, float(np.nanmax(t)))
+        curves.append(Curve(t, f, f"{n} [F {tr[n]['f']:.3f}]", colors[n]))
+    xlim = (lo, hi) if lo < hi else (0.0, 1.0)
+    return (Chart(tuple(curves), title, "Confidence threshold", "F-score", xlim=xlim),)
 
 
 def figure_svg(fig: Figure) -> bytes:

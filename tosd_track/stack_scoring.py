@@ -21,10 +21,13 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from collections.abc import Mapping
+from collections.abc import Sequence as SequenceABC
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .datasets import Sequence
+from . import __version__
+from .datasets import Sequence, select_sequences
 from .datasets.vot import load_vot
 from .errors import ConfigError, DatasetError, ResultFormatError
 from .metrics.longterm import evaluate_longterm
@@ -40,13 +43,18 @@ from .results.longterm import read_longterm_runs
 from .results.multistart import read_multistart_runs, read_repetitions
 from .results.otb import atomic_write_text
 
+if TYPE_CHECKING:
+    from .plots import Figure
+
 __all__ = [
     "LONGTERM_STACKS",
     "MULTISTART_STACKS",
     "STACK_REPORT_SCHEMA",
     "UNSUPERVISED",
     "score_stack",
+    "stack_figures",
     "stack_table",
+    "write_stack_plots",
 ]
 
 #: stack name -> its multistart experiments (the toolkit's ``vot/stack/*.yaml``)
@@ -65,8 +73,24 @@ LONGTERM_STACKS: dict[str, tuple[str, ...]] = {
 #: the unsupervised experiment of those stacks: one repetition, accuracy burn-in 1 frame
 UNSUPERVISED = ("unsupervised", 1)
 
-#: ``report.json``'s schema name for a stack report (version 1)
+#: ``report.json``'s schema name for a stack report, and its version (2: ``experiments``,
+#: ``failed``, ``tosd_track``; plots beside it)
 STACK_REPORT_SCHEMA = "tosd-track-stack-report"
+STACK_REPORT_VERSION = 2
+
+_MULTISTART_ANALYSES = {
+    "type": "multistart",
+    "analyses": ["multistart_eao_score", "multistart_eao_curve", "multistart_average_ar"],
+}
+_LONGTERM_ANALYSES = {"type": "unsupervised", "analyses": ["average_tpr", "pr_curve", "f_curve"]}
+#: each experiment's kind and the toolkit's analyses of it (``redetection`` has none)
+EXPERIMENT_ANALYSES: dict[str, dict[str, Any]] = {
+    "baseline": _MULTISTART_ANALYSES,
+    "realtime": {**_MULTISTART_ANALYSES, "realtime": {"grace": 3}},
+    "unsupervised": {"type": "unsupervised", "analyses": ["average_accuracy"]},
+    "longterm": _LONGTERM_ANALYSES,
+    "redetection": {"type": "unsupervised", "analyses": []},
+}
 
 
 def _figures(score: MultistartScore) -> dict[str, Any]:
@@ -166,16 +190,45 @@ def _score_longterm(tracker_dir: Path, sequences: list[Sequence]) -> dict[str, A
     }
 
 
-def score_stack(
-    stack: str, results: str | Path, data: str | Path, out: str | Path | None = None
-) -> dict[str, Any]:
-    """Score every tracker folder under ``results`` on the multistart experiments of ``stack``
-    against the VOT dataset ``data``; write ``report.json`` to ``out`` if given.
+def _experiments(stack: str) -> tuple[str, ...]:
+    return LONGTERM_STACKS.get(stack) or (*MULTISTART_STACKS[stack], UNSUPERVISED[0])
 
-    Report: ``{"schema": "tosd-track-stack-report", "version": 1, "stack": ..., "dataset":
-    {...}, "trackers": {NAME: {EXPERIMENT: {"eao", "accuracy", "robustness", "eao_curve",
-    "interval", "sequences"}}}, "not_scored": {NAME: {EXPERIMENT: why}}}``; the unsupervised
-    experiment has ``"accuracy"`` and ``"sequences"`` only.
+
+def _other_stack(results: Path, stack: str) -> str | None:
+    """The stack the results folder's experiments belong to, when not ``stack``'s."""
+    mine = set(_experiments(stack))
+    found = {e.name for t in results.iterdir() if t.is_dir() for e in t.iterdir() if e.is_dir()}
+    if found & mine or not found:
+        return None
+    if "longterm" in found:
+        return "a long-term stack (vot20xx/longterm)"
+    if found & {"baseline", "realtime", "unsupervised"}:
+        return "a short-term stack (vot2018/shortterm or vot202x/shortterm)"
+    return None
+
+
+def score_stack(
+    stack: str,
+    results: str | Path,
+    data: str | Path,
+    out: str | Path | None = None,
+    trackers: Mapping[str, str] | None = None,
+    failed: Mapping[str, Mapping[str, str]] | None = None,
+    sequences: SequenceABC[str] | None = None,
+    allow_empty: bool = False,
+) -> dict[str, Any]:
+    """Score the tracker folders under ``results`` (every one, or ``trackers``: folder -> name)
+    on the experiments of ``stack`` against the VOT dataset ``data`` (or the named
+    ``sequences`` of it); write ``report.json`` and the plots to ``out`` if given.
+
+    Report (schema ``tosd-track-stack-report``, version 2; the JSON Schema is
+    ``tosd_track/schemas/stack-report-v2.schema.json``): ``{"stack", "dataset", "experiments":
+    {EXPERIMENT: {"type", "analyses"}}, "trackers": {NAME: {EXPERIMENT: figures}},
+    "not_scored": {NAME: {EXPERIMENT: why}}, "failed": {NAME: {RUN: why}}}``. Multistart
+    figures: ``eao``, ``accuracy``, ``robustness``, ``eao_curve``, ``interval``, per-sequence
+    ``sequences``; unsupervised: ``accuracy``; long-term: ``precision``, ``recall``, ``f``,
+    ``thresholds``, ``pr_curve``, ``f_curve``. Nothing to score is a
+    :class:`ResultFormatError` saying why, unless ``allow_empty`` (a bench whose runs failed).
     """
     if stack not in MULTISTART_STACKS and stack not in LONGTERM_STACKS:
         known = ", ".join(sorted({**MULTISTART_STACKS, **LONGTERM_STACKS}))
@@ -185,39 +238,83 @@ def score_stack(
         raise ResultFormatError(f"{results}: results folder not found")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sequences = load_vot(data)
+        seqs = select_sequences(load_vot(data), sequences)
     report: dict[str, Any] = {
         "schema": STACK_REPORT_SCHEMA,
-        "version": 1,
+        "version": STACK_REPORT_VERSION,
+        "tosd_track": __version__,
         "stack": stack,
-        "dataset": {"name": Path(data).name, "sequences": len(sequences)},
+        "dataset": {"name": Path(data).name, "sequences": len(seqs)},
+        "experiments": {e: EXPERIMENT_ANALYSES[e] for e in _experiments(stack)},
         "trackers": {},
         "not_scored": {},
+        "failed": {k: dict(v) for k, v in (failed or {}).items() if v},
     }
-    for tdir in sorted(p for p in results.iterdir() if p.is_dir() and not p.name.startswith(".")):
-        experiments = LONGTERM_STACKS.get(stack) or (*MULTISTART_STACKS[stack], UNSUPERVISED[0])
-        for experiment in experiments:
+    folders = trackers or {
+        p.name: p.name
+        for p in sorted(results.iterdir())
+        if p.is_dir() and not p.name.startswith(".")
+    }
+    for folder, name in folders.items():
+        tdir = results / folder
+        for experiment in _experiments(stack):
             if not (tdir / experiment).is_dir():
                 continue
             if experiment == "longterm":
-                got = _score_longterm(tdir, sequences)
+                got = _score_longterm(tdir, seqs)
             elif experiment == UNSUPERVISED[0]:
-                got = _score_unsupervised(tdir, sequences)
+                got = _score_unsupervised(tdir, seqs)
             else:
-                got = _score_experiment(tdir, experiment, sequences)
+                got = _score_experiment(tdir, experiment, seqs)
             key = "not_scored" if isinstance(got, str) else "trackers"
-            report[key].setdefault(tdir.name, {})[experiment] = got
-    if not report["trackers"]:
+            report[key].setdefault(name, {})[experiment] = got
+    if not report["trackers"] and not allow_empty:
+        other = _other_stack(results, stack)
+        if other is not None:
+            raise ResultFormatError(
+                f"{results}: results of {other}, not of {stack} "
+                f"(expected experiment folders {', '.join(_experiments(stack))})"
+            )
         why = (
             json.dumps(report["not_scored"])
             if report["not_scored"]
-            else "no results of its experiments"
+            else f"no results of its experiments ({', '.join(_experiments(stack))})"
         )
         raise ResultFormatError(f"{results}: nothing could be scored on {stack}: {why}")
     if out is not None:
-        with output_folder(out) as folder:
-            atomic_write_text(folder / "report.json", json.dumps(report, indent=1) + "\n")
+        with output_folder(out) as folder_out:
+            atomic_write_text(folder_out / "report.json", json.dumps(report, indent=1) + "\n")
+            write_stack_plots(report, folder_out)
     return report
+
+
+def stack_figures(report: Mapping[str, Any]) -> list[tuple[str, Figure]]:
+    """The stack report's plots as (file stem, figure): per multistart experiment its EAO curve
+    and A-R plot, per long-term experiment its precision-recall and F curves."""
+    from .plots import ar_figure, eao_figure, f_figure, pr_figure
+
+    figures: list[tuple[str, Figure]] = []
+    for exp in report["experiments"]:
+        per = {n: t[exp] for n, t in report["trackers"].items() if exp in t}
+        if not per:
+            continue
+        first = next(iter(per.values()))
+        if "eao_curve" in first:
+            sub = {"trackers": per}
+            figures.append((f"{exp}-eao", eao_figure(sub, title=f"EAO curve ({exp})")))
+            figures.append((f"{exp}-ar", ar_figure(sub, title=f"A-R plot ({exp})")))
+        elif "pr_curve" in first:
+            sub = {"trackers": per}
+            figures.append((f"{exp}-pr", pr_figure(sub, title=f"Precision-recall ({exp})")))
+            figures.append((f"{exp}-f", f_figure(sub, title=f"F-score ({exp})")))
+    return figures
+
+
+def write_stack_plots(report: Mapping[str, Any], out: str | Path) -> list[Path]:
+    """Write :func:`stack_figures` as ``<out>/<experiment>-<plot>.png``."""
+    from .charts import figure_png
+
+    return [figure_png(fig, Path(out) / f"{stem}.png") for stem, fig in stack_figures(report)]
 
 
 def _longterm_table(report: dict[str, Any]) -> str:

@@ -171,6 +171,19 @@ def _holds_masks(gt_path: Path) -> bool:
     return any(line.lstrip().startswith("m") for line in read_lines(gt_path, DatasetError))
 
 
+def _metadata(seq_dir: Path) -> dict[str, str]:
+    """The toolkit's ``sequence`` file (``key=value`` lines: ``fps``, ``name``...), if any."""
+    path = seq_dir / "sequence"
+    if not path.is_file():
+        return {}
+    meta = {}
+    for line in read_lines(path, DatasetError):
+        key, sep, value = line.partition("=")
+        if sep and key.strip():
+            meta[key.strip()] = value.strip()
+    return meta
+
+
 def load_vot_sequence(seq_dir: str | Path) -> Sequence:
     """Load one VOT sequence folder."""
     seq_dir = Path(seq_dir)
@@ -201,6 +214,7 @@ def load_vot_sequence(seq_dir: str | Path) -> Sequence:
         tags=_tags(seq_dir, n),
         values=_values(seq_dir, n),
         init_box=gt.init,  # type: ignore[arg-type]
+        meta=_metadata(seq_dir),
         toolkit_regions=gt.regions,
     )
 
