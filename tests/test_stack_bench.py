@@ -246,3 +246,20 @@ def test_realtime_rule_equals_the_toolkits(vot_toolkit: Path) -> None:
         ours = _replay(times, 0.05, grace)
         assert ours[0] == theirs[0], grace
         np.testing.assert_allclose(ours[1], theirs[1], atol=1e-12)
+
+
+def test_bad_stack_input_is_one_line_naming_the_file(ball1_2020: Path, tmp_path: Path) -> None:
+    res = tmp_path / "results" / "t" / "unsupervised" / "ball1"
+    res.mkdir(parents=True)
+    (res / "ball1_001.txt").write_text("1\n" + "m10,10,4,4,3,x\n" * 104)
+    args = ["score", "vot", "--stack", "vot2020/shortterm", "--results", str(tmp_path / "results")]
+    done = run_cli(*args, "--data", str(ball1_2020), "--out", str(tmp_path / "o"))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.strip().count("\n") == 0, done.stderr
+    assert "ball1_001.txt:2" in done.stderr and "nothing could be scored" in done.stderr
+    assert not (tmp_path / "o" / "report.json").exists()
+    # a .value file of the wrong length in the dataset
+    (ball1_2020 / "ball1" / "anchor.value").write_text("1\n0\n")
+    done = run_cli(*args, "--data", str(ball1_2020), "--out", str(tmp_path / "o"))
+    assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
+    assert "ball1/anchor.value: 2 values but the sequence has 105 frames" in done.stderr

@@ -139,7 +139,10 @@ def _score_unsupervised(tracker_dir: Path, sequences: list[Sequence]) -> dict[st
     experiment, burnin = UNSUPERVISED
     accs, lengths, per_seq = [], [], {}
     for seq in sequences:
-        runs = read_repetitions(tracker_dir, seq.name, experiment)
+        try:
+            runs = read_repetitions(tracker_dir, seq.name, experiment)
+        except ResultFormatError as exc:
+            return str(exc)
         if not runs:
             return f"{tracker_dir / experiment / seq.name / (seq.name + '_001.bin')}: missing"
         assert seq.toolkit_regions is not None  # a VOT sequence
@@ -275,9 +278,14 @@ def score_stack(
                 f"{results}: results of {other}, not of {stack} "
                 f"(expected experiment folders {', '.join(_experiments(stack))})"
             )
+        reasons = [
+            f"{name} {exp}: {why}"
+            for name, per in report["not_scored"].items()
+            for exp, why in per.items()
+        ]
         why = (
-            json.dumps(report["not_scored"])
-            if report["not_scored"]
+            reasons[0] + (f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else "")
+            if reasons
             else f"no results of its experiments ({', '.join(_experiments(stack))})"
         )
         raise ResultFormatError(f"{results}: nothing could be scored on {stack}: {why}")
