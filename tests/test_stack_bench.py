@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from tests.conftest import REPO, run_cli
-from tests.test_toolkits import vot_toolkit  # noqa: F401 (the fixture)
 from tosd_track.benchmark import BenchConfig, run_benchmark
 from tosd_track.datasets.vot import load_vot_sequence
 from tosd_track.datasets.vot2020_like import make_vot2020_like

@@ -23,23 +23,6 @@ from tosd_track.evaluate import score
 from tosd_track.integrations.vot_workspace import write_workspace
 from tosd_track.metrics.ope import evaluate_ope
 
-VOT_TOOLKIT = ["vot-toolkit==0.7.4", "attributee==0.1.9"]
-
-
-@pytest.fixture(scope="session")
-def vot_toolkit(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A virtual environment with the VOT toolkit; its ``vot`` executable."""
-    env = tmp_path_factory.mktemp("votenv")
-    subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
-    pip = subprocess.run(
-        [str(env / "bin/pip"), "install", "-q", *VOT_TOOLKIT], capture_output=True, text=True
-    )
-    if pip.returncode != 0:
-        pytest.skip(
-            f"cannot install {' '.join(VOT_TOOLKIT)}: {pip.stderr.strip().splitlines()[-1:]}"
-        )
-    return env / "bin/vot"
-
 
 def _one_sequence(vot_root: Path, tmp_path: Path, name: str) -> Path:
     data = tmp_path / "data"
