@@ -59,6 +59,27 @@ def published() -> Path:
     return shared_path("published")
 
 
+#: the official VOT toolkit as the toolkit tests install it (its own environment: it declares
+#: opencv-python, which would remove OpenCV's contrib trackers from ours)
+VOT_TOOLKIT = ["vot-toolkit==0.7.4", "attributee==0.1.9"]
+
+
+@pytest.fixture(scope="session")
+def vot_toolkit(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A virtual environment with the VOT toolkit (skipped when it cannot be installed); its
+    ``vot`` executable (``python`` beside it)."""
+    env = tmp_path_factory.mktemp("votenv")
+    subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
+    pip = subprocess.run(
+        [str(env / "bin/pip"), "install", "-q", *VOT_TOOLKIT], capture_output=True, text=True
+    )
+    if pip.returncode != 0:
+        pytest.skip(
+            f"cannot install {' '.join(VOT_TOOLKIT)}: {pip.stderr.strip().splitlines()[-1:]}"
+        )
+    return env / "bin/vot"
+
+
 def write_images(
     folder: Path, numbers: range, digits: int = 4, size: tuple[int, int] = (32, 24)
 ) -> None:

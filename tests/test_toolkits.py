@@ -1,9 +1,9 @@
 """Inside the field's toolkits: the official VOT toolkit through TraX, and got10k's experiments.
 
 The VOT toolkit (0.7.4, with attributee 0.1.9) declares opencv-python, which would remove
-OpenCV's contrib trackers from our environment, so the test installs it into a virtual
-environment of its own (from the package index, about 20 s) and lets it run our tracker with this
-interpreter.
+OpenCV's contrib trackers from our environment, so the ``vot_toolkit`` fixture
+(tests/conftest.py) installs it into a virtual environment of its own (from the package index,
+about 20 s) and the tests let it run our tracker with this interpreter.
 """
 
 from __future__ import annotations
@@ -22,23 +22,6 @@ from tosd_track.errors import DatasetError
 from tosd_track.evaluate import score
 from tosd_track.integrations.vot_workspace import write_workspace
 from tosd_track.metrics.ope import evaluate_ope
-
-VOT_TOOLKIT = ["vot-toolkit==0.7.4", "attributee==0.1.9"]
-
-
-@pytest.fixture(scope="session")
-def vot_toolkit(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A virtual environment with the VOT toolkit; its ``vot`` executable."""
-    env = tmp_path_factory.mktemp("votenv")
-    subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
-    pip = subprocess.run(
-        [str(env / "bin/pip"), "install", "-q", *VOT_TOOLKIT], capture_output=True, text=True
-    )
-    if pip.returncode != 0:
-        pytest.skip(
-            f"cannot install {' '.join(VOT_TOOLKIT)}: {pip.stderr.strip().splitlines()[-1:]}"
-        )
-    return env / "bin/vot"
 
 
 def _one_sequence(vot_root: Path, tmp_path: Path, name: str) -> Path:
