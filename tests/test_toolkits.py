@@ -313,3 +313,161 @@ def test_official_vot_toolkit_vot2020_stack_with_mask_answers_agrees_with_our_sc
     (accuracy,) = results["unsupervised"]["results"]
     assert ours["unsupervised"]["accuracy"] == pytest.approx(accuracy[0][0], abs=1e-9)
     assert 0.3 < ours["baseline"]["accuracy"] <= 1  # the tracker really tracked
+
+
+#: the toolkit's ``vot2020/longterm`` stack without its ``redetection`` experiment, which
+#: vot-toolkit 0.7.4 cannot run (see the test below)
+LONGTERM_ONLY_STACK = """\
+title: VOT-LT2020 challenge, its longterm experiment only
+experiments:
+  longterm:
+    type: unsupervised
+    repetitions: 1
+    analyses:
+      - type: average_tpr
+        name: average_tpr
+      - type: pr_curve
+      - type: f_curve
+"""
+
+#: the redetection experiment run through the toolkit's Python API with its transformer given
+#: the workspace's cache (the workaround for votchallenge/toolkit issue 126)
+REDETECTION_WITH_CACHE = """\
+from vot.experiment import run_experiment
+from vot.workspace import Workspace
+
+ws = Workspace.load(".")
+exp = ws.stack.experiments["redetection"]
+for transformer in exp.transformers:
+    transformer._cache = ws.storage.substorage("cache").substorage("transformer")
+run_experiment(exp, ws.registry["tosd"], list(ws.dataset))
+"""
+
+
+@pytest.mark.slow
+def test_official_vot_toolkit_longterm_stack_agrees_with_our_scorer_and_runner(
+    vot_root: Path, tmp_path: Path, vot_toolkit: Path
+) -> None:
+    """``vot-workspace --stack vot2020/longterm`` on ball1 (plain VOT layout): the toolkit runs our
+    server on the ``longterm`` experiment; ``score vot --stack`` equals its ``average_tpr``,
+    ``pr_curve`` and ``f_curve`` to 1e-9, its trajectory and confidences are our runner's; its
+    ``redetection`` experiment, run with the cache it lacks, is our ``mode="toolkit"``
+    redetection sequence's run (about 40 s)."""
+    from contextlib import closing
+    from dataclasses import replace
+
+    from tosd_track.datasets import Sequence
+    from tosd_track.datasets.redetection import make_redetection_sequence, toolkit_cache_name
+    from tosd_track.datasets.vot import load_vot_sequence
+    from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+    from tosd_track.registry import make_tracker
+    from tosd_track.results.longterm import read_longterm_runs
+    from tosd_track.runner import OnePassSchedule, init_box_at, prefetch_frames, run_frames
+
+    data = _one_sequence(vot_root, tmp_path, "ball1")
+    ws, out = tmp_path / "ws", tmp_path / "out"
+    cli = [sys.executable, "-m", "tosd_track.cli"]
+    made = subprocess.run(
+        [*cli, "vot-workspace", str(data), str(ws), "--stack", "vot2020/longterm"],
+        capture_output=True,
+        text=True,
+    )
+    assert made.returncode == 0, made.stderr
+    repo = Path(__file__).resolve().parents[1]
+    (ws / "trackers.ini").write_text(  # this checkout's server, whatever else is installed
+        "[tosd]\nlabel = tosd\nprotocol = traxpython\n"
+        "command = import runpy; runpy.run_module('tosd_track.integrations.trax', "
+        "run_name='__main__')\n"
+        f"paths = {repo}\npython = {sys.executable}\nenv_TOSD_TRACK_CONFIG = fusion\n"
+    )
+
+    def toolkit(*args: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [str(vot_toolkit), *args, "--workspace", str(ws), "tosd"],
+            capture_output=True,
+            text=True,
+            cwd=ws,
+            timeout=600,
+        )
+
+    # vot-toolkit 0.7.4 runs the longterm experiment, then fails on redetection: the workspace
+    # reads the stack file before it has a storage (vot/workspace/__init__.py: Stack.read, then
+    # `experiment._storage = self._storage`), so the transformers were made with cache=None and
+    # Redetection.__call__ asserts (votchallenge/toolkit issue 126)
+    run = toolkit("evaluate")
+    assert run.returncode != 0
+    assert "Local cache is required for redetection transformer." in run.stdout + run.stderr
+    assert (ws / "results/tosd/longterm/ball1/ball1_001.bin").is_file()
+    # so the analysis runs on a stack of the longterm experiment only
+    (ws / "stack.yaml").write_text(LONGTERM_ONLY_STACK)
+    config = (ws / "config.yaml").read_text()
+    (ws / "config.yaml").write_text(config.replace("vot2020/longterm", "stack.yaml"))
+    for cmd in (("evaluate",), ("analysis", "--format", "json")):
+        run = toolkit(*cmd)
+        assert run.returncode == 0, run.stdout + run.stderr
+    analysis = json.loads(Path(sorted(glob.glob(str(ws / "analysis/*.json")))[-1]).read_text())
+    (prf,), ((pr, _),), ((fc, _),) = analysis["results"]["longterm"]["results"]
+    where = ["--results", str(ws / "results"), "--data", str(ws / "sequences"), "--out", str(out)]
+    scored = subprocess.run(
+        [*cli, "score", "vot", "--stack", "vot2020/longterm", *where],
+        capture_output=True,
+        text=True,
+    )
+    assert scored.returncode == 0, scored.stderr
+    ours = json.loads((out / "report.json").read_text())["trackers"]["tosd"]["longterm"]
+    np.testing.assert_allclose([ours["precision"], ours["recall"], ours["f"]], prf, atol=1e-9)
+    np.testing.assert_allclose(ours["pr_curve"], pr, atol=1e-9)
+    f_curve = [np.nan if v is None else v for v in ours["f_curve"]]
+    np.testing.assert_allclose(f_curve, np.asarray(fc, dtype=float), atol=1e-9)
+    assert 0.5 < ours["f"] <= 1  # the tracker really tracked
+
+    def our_run(seq: Sequence) -> tuple[np.ndarray, np.ndarray]:
+        """Our tracker from ``init_box``: boxes and scores (NaN on frame 0)."""
+        box = seq.init_box
+        assert box is not None
+        boxes, scores = [box], [np.nan]
+        with closing(prefetch_frames(seq)) as frames:
+            steps = run_frames(make_tracker("tosd:fusion"), frames, OnePassSchedule(box))
+            for step in steps:
+                if step.result is not None:
+                    boxes.append(step.result.box)
+                    scores.append(step.result.score)
+        return np.array(boxes), np.array(scores)
+
+    def check(got: tuple[RegionList, np.ndarray], boxes: np.ndarray, scores: np.ndarray) -> None:
+        traj, conf = got
+        assert traj.kinds[0] == SPECIAL and traj.codes[0] == 1 and conf[0] == 0  # no score
+        assert (traj.kinds[1:] == RECTANGLE).all()
+        np.testing.assert_allclose(traj.params[1:, :4], boxes[1:], atol=1e-3)  # float32
+        # <seq>_001_confidence.value: the server's scores, as it sent them
+        assert conf[1:].tolist() == scores[1:].tolist()
+
+    seq = load_vot_sequence(ws / "sequences/ball1")
+    # the toolkit's client sends the polygon; the server starts from its min-max box
+    seq = replace(seq, init_box=init_box_at(seq, 0, "vot"))
+    (got,) = read_longterm_runs(ws / "results/tosd", "ball1")
+    check(got, *our_run(seq))
+
+    # the redetection experiment with the cache it lacks runs, on the toolkit's 5 frames
+    (ws / "config.yaml").write_text(config)
+    (tmp_path / "redetection.py").write_text(REDETECTION_WITH_CACHE)
+    run = subprocess.run(
+        [str(vot_toolkit.with_name("python")), str(tmp_path / "redetection.py")],
+        capture_output=True,
+        text=True,
+        cwd=ws,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    name = toolkit_cache_name("ball1")  # the toolkit names the made sequence by its cache hash
+    (got,) = read_longterm_runs(ws / "results/tosd", name, "redetection")
+    redet = make_redetection_sequence(seq, tmp_path / "redetection", mode="toolkit")
+    assert len(redet) == len(got[0]) == 5
+    boxes, scores = our_run(redet)
+    traj, conf = got
+    np.testing.assert_allclose(traj.params[1:, :4], boxes[1:], atol=1e-3)
+    # its frames are JPEG (cv2.imwrite, quality 95), ours lossless PNG: the scores differ a little
+    np.testing.assert_allclose(conf[1:], scores[1:], atol=0.01)
+    jpeg = ws / "cache/transformer/vot.experiment.transformer.Redetection" / name / "color"
+    on_jpeg = replace(redet, frames=[jpeg / "00000001.jpg"] * 5)
+    check(got, *our_run(on_jpeg))  # on the toolkit's own frames: the same scores
