@@ -352,7 +352,7 @@ def test_official_vot_toolkit_longterm_stack_agrees_with_our_scorer_and_runner(
     server on the ``longterm`` experiment; ``score vot --stack`` equals its ``average_tpr``,
     ``pr_curve`` and ``f_curve`` to 1e-9, its trajectory and confidences are our runner's; its
     ``redetection`` experiment, run with the cache it lacks, is our ``mode="toolkit"``
-    redetection sequence's run (about 40 s)."""
+    redetection sequence's run (10 to 30 s once the toolkit is installed)."""
     from contextlib import closing
     from dataclasses import replace
 
