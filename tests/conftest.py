@@ -107,21 +107,3 @@ def write_otb_sequence(
     text = newline.join(sep.join(f"{v:g}" for v in b) for b in boxes)
     (seq / gt_name).write_text(text + (newline if final_newline else ""), newline="")
     return seq
-
-
-VOT_TOOLKIT = ["vot-toolkit==0.7.4", "attributee==0.1.9"]
-
-
-@pytest.fixture(scope="session")
-def vot_toolkit(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A virtual environment with the VOT toolkit; its ``vot`` executable."""
-    env = tmp_path_factory.mktemp("votenv")
-    subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
-    pip = subprocess.run(
-        [str(env / "bin/pip"), "install", "-q", *VOT_TOOLKIT], capture_output=True, text=True
-    )
-    if pip.returncode != 0:
-        pytest.skip(
-            f"cannot install {' '.join(VOT_TOOLKIT)}: {pip.stderr.strip().splitlines()[-1:]}"
-        )
-    return env / "bin/vot"
