@@ -262,3 +262,61 @@ def test_bad_stack_input_is_one_line_naming_the_file(ball1_2020: Path, tmp_path:
     done = run_cli(*args, "--data", str(ball1_2020), "--out", str(tmp_path / "o"))
     assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
     assert "ball1/anchor.value: 2 values but the sequence has 105 frames" in done.stderr
+
+
+def test_redetection_figures_by_hand() -> None:
+    from tosd_track.metrics.redetection import average_redetection, sequence_redetection
+
+    nan = float("nan")
+    ov = [0, 0.8, 0.7, 0.0, 0.0, 0.0, 0.5, 0.6]
+    conf = [nan, 0.9, 0.7, 0.2, 0.1, 0.0, 0.8, 0.6]
+    s = sequence_redetection(ov, conf, 3)  # moved on frame 3, found on frame 6
+    assert s.frames_to_redetect == 3
+    assert s.confidence_before == pytest.approx(0.8)
+    assert s.confidence_lost == pytest.approx(0.1)
+    assert s.confidence_found == pytest.approx(0.7)
+    never = sequence_redetection([0, 1, 0, 0], [nan, 1, 0.5, 0.25], 2)
+    assert never.frames_to_redetect is None and never.confidence_found is None
+    assert never.confidence_lost == pytest.approx(0.375)
+    avg = average_redetection([s, never])
+    assert avg["redetected"] == 0.5 and avg["frames_to_redetect"] == 3
+    assert avg["confidence_found"] == pytest.approx(0.7)
+    with pytest.raises(ValueError, match="moves on frame 4, outside the run's 4 frames"):
+        sequence_redetection([0, 1, 0, 0], [0, 0, 0, 0], 4)
+
+
+def test_bench_longterm_stack_with_redetection(vot_root: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    cfg = BenchConfig.from_toml(
+        None,
+        kind="vot",
+        data=vot_root,
+        trackers=("cv:KCF",),
+        out=out,
+        workers=1,
+        stack="vot2022/longterm",
+        sequences=("ball1",),
+    )
+    report = run_benchmark(cfg, log=lambda _: None)
+    import jsonschema
+
+    jsonschema.validate(report, SCHEMA)
+    f = report["trackers"]["cv:KCF"]
+    assert 0 < f["longterm"]["f"] <= 1 and len(f["longterm"]["pr_curve"]) > 2
+    assert (out / "longterm-pr.png").is_file() and (out / "longterm-f.png").is_file()
+    red = f["redetection"]
+    assert set(red["sequences"]) == {"ball1"} and 0 <= red["redetected"] <= 1
+    # the sequence as the transformer means it: 5 frames in place, 195 moved, 3x the frame
+    run = out / "results/cv-KCF/redetection/ball1/ball1_001.bin"
+    from tosd_track.results.multistart import read_region_file
+
+    assert len(read_region_file(run)) == 200
+    assert (out / "cache/redetection/ball1/redetect.png").is_file()
+    # vot-toolkit 0.7.4's 5-frame redetection run is not scored, and says why
+    from tosd_track.region_list import region_binary
+
+    run.write_bytes(region_binary(read_region_file(run).subset(np.arange(5))))
+    run.with_name("ball1_001_confidence.value").unlink()
+    again = score_stack("vot2022/longterm", out / "results", vot_root, sequences=["ball1"])
+    assert "the target never moves" in again["not_scored"]["cv-KCF"]["redetection"]
+    assert again["trackers"]["cv-KCF"]["longterm"] == f["longterm"]

@@ -9,7 +9,9 @@ finished (so an interrupted ``bench`` resumes):
   :class:`~tosd_track.realtime.Realtime`, ``realtime``;
 * :class:`Unsupervised`: one run from the first frame (``<experiment>/<seq>/<seq>_001.bin``):
   VOT-ST ``unsupervised`` and VOT-LT ``longterm``; with the
-  :class:`~tosd_track.datasets.redetection.Redetection` transformer, VOT-LT ``redetection``.
+  :class:`~tosd_track.datasets.redetection.Redetection` transformer, VOT-LT ``redetection``
+  (its sequence as the transformer means it, ``mode="intended"``: vot-toolkit 0.7.4's has only
+  the 5 frames before the target moves, and ``vot evaluate`` cannot run it at all).
 
 Every run also writes ``_time.value`` and ``_confidence.value`` beside its trajectory, as the
 toolkit does with the properties a TraX tracker reports. A tracker answers with its mask where
@@ -22,11 +24,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from .datasets import Sequence
+from .datasets.redetection import Redetection, make_redetection_sequence
 from .errors import ConfigError, DatasetError, TosdError
 from .metrics.multistart import anchor_frames
 from .multistart_run import MultistartRun, Output, run_from, write_run
@@ -115,7 +117,7 @@ class Unsupervised:
 
     name: str = "unsupervised"
     repetitions: int = 1
-    transformer: Any = None  # a Redetection, or None
+    transformer: Redetection | None = None
     boxes_only: bool = False
 
     def check(self, seq: Sequence) -> None:
@@ -125,7 +127,7 @@ class Unsupervised:
     def prepare(self, seq: Sequence, cache: Path) -> Sequence:
         if self.transformer is None:
             return seq
-        return self.transformer.apply(seq, cache / self.name / seq.name)
+        return make_redetection_sequence(seq, cache / self.name / seq.name, self.transformer)
 
     def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
         run: MultistartRun = run_from(tracker, seq, 0, False, _output(seq, self.boxes_only))
@@ -161,8 +163,6 @@ def _shortterm(name: str, boxes_only: bool = False) -> Stack:
 
 
 def _longterm(name: str) -> Stack:
-    from .datasets.redetection import Redetection
-
     redetection = Redetection(length=200, initialization=5, padding=2.0, scaling=3.0)
     return Stack(
         name,
@@ -181,10 +181,7 @@ def _stacks() -> Mapping[str, Stack]:
             _shortterm("vot2022/shorttermbox", boxes_only=True),
         )
     }
-    try:  # TEMPORARY until the transformer lands
-        out.update({f"vot{y}/longterm": _longterm(f"vot{y}/longterm") for y in range(2018, 2023)})
-    except ImportError:
-        pass
+    out.update({f"vot{y}/longterm": _longterm(f"vot{y}/longterm") for y in range(2018, 2023)})
     return out
 
 

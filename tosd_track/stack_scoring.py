@@ -26,19 +26,25 @@ from collections.abc import Sequence as SequenceABC
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from . import __version__
 from .datasets import Sequence, select_sequences
+from .datasets.redetection import Redetection, redetection_frames
 from .datasets.vot import load_vot
 from .errors import ConfigError, DatasetError, ResultFormatError
 from .metrics.longterm import evaluate_longterm
+from .metrics.mask_raster import toolkit_overlaps
 from .metrics.multistart import (
     VOT2020_EAO_INTERVAL,
     MultistartScore,
     anchor_frames,
     evaluate_multistart,
 )
+from .metrics.redetection import average_redetection, sequence_redetection
 from .metrics.unsupervised import average_accuracy, sequence_accuracy
 from .outputs import output_folder
+from .region_list import SPECIAL, RegionList
 from .results.longterm import read_longterm_runs
 from .results.multistart import read_multistart_runs, read_repetitions
 from .results.otb import atomic_write_text
@@ -65,10 +71,13 @@ MULTISTART_STACKS: dict[str, tuple[str, ...]] = {
     "vot2022/shorttermbox": ("baseline", "realtime"),
 }
 
-#: long-term stack name -> its scored experiment (``redetection`` is not scored)
+#: long-term stack name -> its experiments (``redetection``: our analysis, the toolkit has none)
 LONGTERM_STACKS: dict[str, tuple[str, ...]] = {
-    f"vot{year}/longterm": ("longterm",) for year in range(2018, 2023)
+    f"vot{year}/longterm": ("longterm", "redetection") for year in range(2018, 2023)
 }
+
+#: the redetection transformer of every long-term stack (``vot/stack/vot20xx/longterm.yaml``)
+STACK_REDETECTION = Redetection(length=200, initialization=5, padding=2.0, scaling=3.0)
 
 #: the unsupervised experiment of those stacks: one repetition, accuracy burn-in 1 frame
 UNSUPERVISED = ("unsupervised", 1)
@@ -89,7 +98,17 @@ EXPERIMENT_ANALYSES: dict[str, dict[str, Any]] = {
     "realtime": {**_MULTISTART_ANALYSES, "realtime": {"grace": 3}},
     "unsupervised": {"type": "unsupervised", "analyses": ["average_accuracy"]},
     "longterm": _LONGTERM_ANALYSES,
-    "redetection": {"type": "unsupervised", "analyses": []},
+    "redetection": {
+        "type": "unsupervised",
+        "analyses": [],
+        "transformer": {
+            "type": "redetection",
+            "length": 200,
+            "initialization": 5,
+            "padding": 2,
+            "scaling": 3,
+        },
+    },
 }
 
 
@@ -210,6 +229,61 @@ def _other_stack(results: Path, stack: str) -> str | None:
     return None
 
 
+def _score_redetection(tracker_dir: Path, sequences: list[Sequence]) -> dict[str, Any] | str:
+    """One tracker's redetection figures (:mod:`tosd_track.metrics.redetection`) and its
+    precision, recall and F on the redetection sequences, or why it has none."""
+    t = STACK_REDETECTION
+    per_seq, scores, runs, gts, sizes = {}, [], [], [], []
+    for seq in sequences:
+        try:
+            got = read_longterm_runs(tracker_dir, seq.name, "redetection")
+        except ResultFormatError as exc:
+            return str(exc)
+        where = tracker_dir / "redetection" / seq.name / f"{seq.name}_001.bin"
+        if not got:
+            return f"{where}: missing"
+        traj, conf = got[0]
+        if len(traj) == t.initialization:
+            return (
+                f"{where}: {len(traj)} frames, vot-toolkit 0.7.4's redetection sequence, in "
+                "which the target never moves (nothing to redetect)"
+            )
+        if len(traj) != t.length:
+            return f"{where}: {len(traj)} frames, expected {t.length} (the redetection sequence)"
+        made = redetection_frames(seq, t)
+        gt = RegionList.build(
+            [made.region] * t.initialization
+            + [made.intended_region] * (t.length - t.initialization)
+        )
+        overlaps = toolkit_overlaps(traj, gt, made.size)
+        score = sequence_redetection(overlaps, _conf_nan(traj, conf), t.initialization)
+        scores.append(score)
+        runs.append(got)
+        gts.append(gt)
+        sizes.append(made.size)
+        per_seq[seq.name] = {
+            "frames_to_redetect": score.frames_to_redetect,
+            "confidence_before": score.confidence_before,
+            "confidence_lost": score.confidence_lost,
+            "confidence_found": score.confidence_found,
+        }
+    lt = evaluate_longterm(runs, gts, sizes, [q.name for q in sequences])
+    return {
+        **average_redetection(scores),
+        "precision": lt.precision,
+        "recall": lt.recall,
+        "f": lt.f,
+        "sequences": per_seq,
+    }
+
+
+def _conf_nan(traj: RegionList, conf: Any) -> Any:
+    """Confidences with the initialisation frame (a special code, no confidence) as NaN."""
+    out = np.array(conf, dtype=np.float64)
+    out[traj.kinds == SPECIAL] = np.nan
+    return out
+
+
 def score_stack(
     stack: str,
     results: str | Path,
@@ -265,6 +339,8 @@ def score_stack(
                 continue
             if experiment == "longterm":
                 got = _score_longterm(tdir, seqs)
+            elif experiment == "redetection":
+                got = _score_redetection(tdir, seqs)
             elif experiment == UNSUPERVISED[0]:
                 got = _score_unsupervised(tdir, seqs)
             else:
@@ -325,6 +401,10 @@ def write_stack_plots(report: Mapping[str, Any], out: str | Path) -> list[Path]:
     return [figure_png(fig, Path(out) / f"{stem}.png") for stem, fig in stack_figures(report)]
 
 
+def _opt(v: float | None, fmt: str = ".4f") -> str:
+    return "-" if v is None else f"{v:{fmt}}"
+
+
 def _longterm_table(report: dict[str, Any]) -> str:
     lines = [
         f"VOT stack {report['stack']} on {report['dataset']['name']}",
@@ -332,11 +412,29 @@ def _longterm_table(report: dict[str, Any]) -> str:
         "| tracker | experiment | precision | recall | F |",
         "|---|---|---|---|---|",
     ]
+    redetection = []
     for name, per_exp in report["trackers"].items():
         for exp, f in per_exp.items():
             lines.append(
                 f"| {name} | {exp} | {f['precision']:.4f} | {f['recall']:.4f} | {f['f']:.4f} |"
             )
+            if exp == "redetection":
+                redetection.append(
+                    f"| {name} | {f['redetected']:.2f} | {_opt(f['frames_to_redetect'], '.1f')} "
+                    f"| {_opt(f['confidence_before'], '.3f')} | {_opt(f['confidence_lost'], '.3f')} "
+                    f"| {_opt(f['confidence_found'], '.3f')} |"
+                )
+    if redetection:
+        lines += [
+            "",
+            "Redetection (ours; the toolkit does not analyse it): the fraction of sequences whose "
+            "moved target is found, the frames that took, and the mean confidence before the "
+            "move, while lost and once found",
+            "",
+            "| tracker | redetected | frames to redetect | conf. before | conf. lost | conf. found |",
+            "|---|---|---|---|---|---|",
+            *redetection,
+        ]
     return "\n".join(lines)
 
 
