@@ -96,3 +96,12 @@ def test_bench_toolkit_scoring(published: Path) -> None:
     # AUC and P@20 of SiamFC as tosd-track and got10k give them (SOURCES.md: 0.586764, 0.771631)
     assert " 0.586764 | 0.771631 |" in out.split("| tosd-track |")[1].splitlines()[0]
     assert " 0.586764 | 0.771631 |" in out.split("| got10k (ExperimentOTB) |")[1].splitlines()[0]
+
+
+def test_bench_stack_scoring(vot_root: Path) -> None:
+    out = _run("bench_stack_scoring.py", vot_root, "--trackers", 1, "--repeats", 1, "--no-toolkit")
+    assert "| vot2020/shortterm | 1 | 3 | 476 |" in out and "| vot2018 | 1 | 3 | 476 |" in out
+    # figures of the seeded synthetic tracker T0 (the times beside them vary)
+    assert "vot2020/shortterm: tracker T0 baseline EAO 0.1384, A 0.8608" in out
+    assert "vot2020/longterm: tracker T0 F 0.7795" in out
+    assert "vot2018: tracker T0 EAO 0.3338, A 0.8564" in out
