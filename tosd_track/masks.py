@@ -29,6 +29,7 @@ from .errors import TosdError
 __all__ = [
     "BINARY_MAXSTRIDE",
     "MaskRegion",
+    "MaskRuns",
     "mask_text",
     "parse_mask",
     "rle_decode",
@@ -166,6 +167,126 @@ def rle_decode(rle: ArrayLike, width: int, height: int) -> BoolArray:
     out = np.zeros(width * height, dtype=bool)
     out[: len(flat)] = flat
     return out.reshape(height, width)
+
+
+@dataclass(frozen=True, eq=False)
+class MaskRuns:
+    """The set pixels of M masks as runs, in image pixels, with what the scorer needs of each
+    mask, made in one vectorised pass (no mask array drawn).
+
+    Attributes:
+        start: ``(M + 1,)`` the runs of mask ``k`` are entries ``start[k] .. start[k + 1] - 1``.
+        row, x0, x1: ``(R,)`` image row, first and last column (inclusive) of each run, row by
+            row; runs of one row may touch (a run the code splits), never overlap.
+        bounds: ``(M, 4)`` :attr:`MaskRegion.bounds` of each mask.
+        empty: ``(M,)`` :meth:`MaskRegion.is_empty` of each mask.
+    """
+
+    start: IntArray
+    row: IntArray
+    x0: IntArray
+    x1: IntArray
+    bounds: IntArray
+    empty: NDArray[np.bool_]
+
+    def __len__(self) -> int:
+        return len(self.start) - 1
+
+    def take(self, index: IntArray) -> MaskRuns:
+        """The masks ``index`` (any order, repeats allowed), in that order."""
+        idx = np.asarray(index, dtype=np.intp)
+        counts = self.start[idx + 1] - self.start[idx]
+        at = np.repeat(self.start[idx], counts) + _ramp(counts)
+        start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        return MaskRuns(
+            start, self.row[at], self.x0[at], self.x1[at], self.bounds[idx], self.empty[idx]
+        )
+
+    @classmethod
+    def of_masks(cls, masks: list[MaskRegion]) -> MaskRuns:
+        """From mask regions (their :attr:`MaskRegion.runs`)."""
+        runs = [m.runs for m in masks]
+        counts = np.array([len(r[0]) for r in runs], dtype=np.int64)
+        start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+
+        def cat(k: int) -> IntArray:
+            return np.concatenate([np.zeros(0, np.int64), *(r[k] for r in runs)]).astype(np.int64)
+
+        bounds = np.array([m.bounds for m in masks], dtype=np.int64).reshape(-1, 4)
+        empty = np.array([m.is_empty() for m in masks], dtype=bool)
+        return cls(start, cat(0), cat(1), cat(2), bounds, empty)
+
+    @classmethod
+    def of_rle(
+        cls, values: IntArray, counts: IntArray, boxes: IntArray, optimize: bool
+    ) -> MaskRuns:
+        """From run-length codes: mask ``k``'s code is the next ``counts[k]`` entries of
+        ``values``, its offset and array size ``boxes[k] = (x, y, w, h)``; ``optimize``: the
+        masks as the toolkit reads text (:meth:`MaskRegion.optimized`: a mask whose right-most
+        set pixel is in column 0 is the empty mask at ``(0, 0)``), else as stored (``.bin``).
+
+        The codes must be valid (:func:`rle_check`).
+        """
+        m = len(counts)
+        x, y, w = boxes[:, 0], boxes[:, 1], boxes[:, 2]
+        first = np.cumsum(counts) - counts
+        owner = np.repeat(np.arange(m), counts)
+        cs = np.concatenate([[0], np.cumsum(values)])
+        local = cs[:-1] - cs[first][owner]  # each run's first flat index in its mask
+        ones = ((np.arange(len(values)) - first[owner]) % 2 == 1) & (values > 0)
+        s, k = local[ones], owner[ones]
+        e = s + values[ones] - 1
+        wk = w[k]
+        r0, r1 = s // wk, e // wk
+        pieces = r1 - r0 + 1
+        at = np.repeat(np.arange(len(s)), pieces)
+        step = _ramp(pieces)
+        row = r0[at] + step
+        x0 = np.where(step == 0, (s % wk)[at], 0)
+        x1 = np.where(row == r1[at], (e % wk)[at], wk[at] - 1)
+        kk = k[at]
+        n_runs = np.bincount(kk, minlength=m)
+        has = n_runs > 0
+        start = np.concatenate([[0], np.cumsum(n_runs)]).astype(np.int64)
+        local_b = np.zeros((m, 4), dtype=np.int64)
+        if len(kk):
+            b0 = start[:-1][has]
+            local_b[has, 0] = np.minimum.reduceat(x0, b0)
+            local_b[has, 1] = row[b0]
+            local_b[has, 2] = np.maximum.reduceat(x1, b0)
+            local_b[has, 3] = row[start[1:][has] - 1]
+        off = np.stack([x, y, x, y], axis=1)
+        if not optimize:
+            empty = (local_b[:, 2] == 0) | (local_b[:, 3] == 0)
+            return cls(start, row + y[kk], x0 + x[kk], x1 + x[kk], local_b + off, empty)
+        gone = local_b[:, 2] == 0  # read as the empty mask at (0, 0)
+        bounds = np.where(gone[:, None], 0, local_b + off)
+        empty = gone | (local_b[:, 2] == local_b[:, 0]) | (local_b[:, 3] == local_b[:, 1])
+        keep = ~gone[kk]
+        n_runs = np.where(gone, 0, n_runs)
+        start = np.concatenate([[0], np.cumsum(n_runs)]).astype(np.int64)
+        kk = kk[keep]
+        return cls(start, row[keep] + y[kk], x0[keep] + x[kk], x1[keep] + x[kk], bounds, empty)
+
+
+def rle_check(values: IntArray, counts: IntArray, boxes: IntArray) -> tuple[int, str] | None:
+    """The first mask whose run-length code :func:`rle_decode` refuses, and why (its message);
+    ``None`` if all are valid (see :meth:`MaskRuns.of_rle` for the arguments)."""
+    w, h = boxes[:, 2], boxes[:, 3]
+    first = np.cumsum(counts) - counts
+    cs = np.concatenate([[0], np.cumsum(values)])
+    owner = np.repeat(np.arange(len(counts)), counts)
+    negative = np.zeros(len(counts), dtype=bool)
+    negative[owner[values < 0]] = True
+    bad = negative | (w < 0) | (h < 0) | (cs[first + counts] - cs[first] > w * h)
+    if not bad.any():
+        return None
+    k = int(np.flatnonzero(bad)[0])
+    try:
+        rle_decode(values[first[k] : first[k] + counts[k]], int(w[k]), int(h[k]))
+    except ValueError as exc:
+        return k, str(exc)
+    raise AssertionError("rle_check and rle_decode disagree")  # pragma: no cover
 
 
 def parse_mask(text: str, error: type[TosdError] = TosdError, where: str = "") -> MaskRegion:

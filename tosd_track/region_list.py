@@ -17,15 +17,25 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .errors import TosdError
-from .masks import BINARY_MAXSTRIDE, MaskRegion, mask_text, parse_mask, rle_decode, rle_encode
+from .masks import (
+    BINARY_MAXSTRIDE,
+    MaskRegion,
+    MaskRuns,
+    mask_text,
+    parse_mask,
+    rle_check,
+    rle_decode,
+    rle_encode,
+)
 
 __all__ = [
     "MASK",
@@ -42,6 +52,63 @@ __all__ = [
 SPECIAL, RECTANGLE, POLYGON, MASK = 0, 1, 2, 3
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+class _CodedMasks(Mapping[int, MaskRegion]):
+    """Frame -> mask, each drawn from its run-length code only when asked for (then kept).
+
+    ``frames`` ``(M,)`` frame of each mask, ``values`` the codes one after another, ``counts``
+    each code's length, ``boxes`` each mask's ``(x, y, w, h)``; ``optimize`` crops them as the
+    toolkit reads text (:func:`~tosd_track.masks.parse_mask`).
+    """
+
+    def __init__(
+        self,
+        frames: IntArray,
+        values: IntArray,
+        counts: IntArray,
+        boxes: IntArray,
+        optimize: bool,
+    ) -> None:
+        self._at = {int(f): k for k, f in enumerate(frames)}
+        self._first = np.cumsum(counts) - counts
+        self._values, self._counts, self._boxes = values, counts, boxes
+        self._optimize = optimize
+        self._made: dict[int, MaskRegion] = {}
+
+    def __getitem__(self, frame: int) -> MaskRegion:
+        got = self._made.get(frame)
+        if got is None:
+            k = self._at[frame]
+            x, y, w, h = (int(v) for v in self._boxes[k])
+            runs = self._values[self._first[k] : self._first[k] + self._counts[k]]
+            got = MaskRegion(x, y, rle_decode(runs, w, h))
+            got = got.optimized() if self._optimize else got
+            self._made[frame] = got
+        return got
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._at)
+
+    def __len__(self) -> int:
+        return len(self._at)
+
+
+class _Remapped(Mapping[int, MaskRegion]):
+    """The masks of another mapping under new frame numbers (``new -> old``), not copied."""
+
+    def __init__(self, parent: Mapping[int, MaskRegion], keys: dict[int, int]) -> None:
+        self._parent, self._keys = parent, keys
+
+    def __getitem__(self, frame: int) -> MaskRegion:
+        return self._parent[self._keys[frame]]
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,12 +121,15 @@ class RegionList:
         params: ``(N, D)`` float64, a rectangle's 4 values or a polygon's 2K in the first columns,
             NaN in the others and on special and mask frames.
         masks: frame index -> mask, for the mask frames.
+        coded: the masks' runs in frame order (:class:`~tosd_track.masks.MaskRuns`) where a
+            reader made them from the codes; else made from ``masks`` when first needed.
     """
 
     kinds: NDArray[np.int8]
     codes: NDArray[np.int64]
     params: FloatArray
     masks: Mapping[int, MaskRegion] = field(default_factory=dict)
+    coded: MaskRuns | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         n = len(self.kinds)
@@ -68,6 +138,8 @@ class RegionList:
         have = set(np.flatnonzero(self.kinds == MASK).tolist())
         if have != set(self.masks):
             raise ValueError("masks must be given exactly for the mask frames")
+        if self.coded is not None and len(self.coded) != len(have):
+            raise ValueError(f"runs of {len(self.coded)} masks for {len(have)} mask frames")
 
     def __len__(self) -> int:
         return len(self.kinds)
@@ -77,11 +149,29 @@ class RegionList:
         """Per frame, how many numbers its rectangle or polygon has (0 elsewhere)."""
         return np.isfinite(self.params).sum(axis=1).astype(np.int64)
 
+    @cached_property
+    def mask_frames(self) -> NDArray[np.intp]:
+        """The mask frames, in order."""
+        return np.flatnonzero(self.kinds == MASK)
+
+    @cached_property
+    def mask_runs(self) -> MaskRuns:
+        """The runs, bounds and emptiness of the masks, in frame order."""
+        if self.coded is not None:
+            return self.coded
+        return MaskRuns.of_masks([self.masks[int(i)] for i in self.mask_frames])
+
     def subset(self, index: Sequence[int] | NDArray[np.intp]) -> RegionList:
         """The frames ``index`` (any order, repeats allowed) as a new list."""
         idx = np.asarray(index, dtype=np.intp).reshape(-1)
-        masks = {k: self.masks[int(i)] for k, i in enumerate(idx) if self.kinds[i] == MASK}
-        return RegionList(self.kinds[idx], self.codes[idx], self.params[idx], masks)
+        new = np.flatnonzero(self.kinds[idx] == MASK)
+        if not len(new):
+            return RegionList(self.kinds[idx], self.codes[idx], self.params[idx])
+        masks = _Remapped(self.masks, dict(zip(new.tolist(), idx[new].tolist(), strict=True)))
+        coded = None
+        if self.coded is not None or "mask_runs" in self.__dict__:
+            coded = self.mask_runs.take(np.searchsorted(self.mask_frames, idx[new]))
+        return RegionList(self.kinds[idx], self.codes[idx], self.params[idx], masks, coded)
 
     @classmethod
     def build(cls, items: Sequence[int | FloatArray | MaskRegion]) -> RegionList:
@@ -140,9 +230,53 @@ def parse_region_lines(
     lines: Sequence[str], error: type[TosdError] = TosdError, source: str | Path = ""
 ) -> RegionList:
     """Regions of a text file's lines, as the toolkit's ``parse_region`` reads them."""
+    fast = _parse_coded(lines, error, source)
+    if fast is not None:
+        return fast
     return RegionList.build(
         [_parse_line(ln, error, f"{source}:{i}") for i, ln in enumerate(lines, 1)]
     )
+
+
+_LIMIT = 1 << 40  # larger numbers in a mask line: left to the line-by-line reader
+
+
+def _parse_coded(
+    lines: Sequence[str], error: type[TosdError], source: str | Path
+) -> RegionList | None:
+    """The lines' regions with the mask lines parsed all at once (runs found from the codes, the
+    masks drawn only when asked for); ``None`` when anything is amiss, for the line-by-line
+    reader to say what."""
+    texts = [ln.strip() for ln in lines]
+    at = [i for i, t in enumerate(texts) if t.startswith("m")]
+    if not at:
+        return None
+    try:
+        items: list[int | FloatArray | MaskRegion] = [
+            0 if t.startswith("m") else _parse_line(t, error, "") for t in texts
+        ]
+        bodies = [texts[i][1:] for i in at]
+        sizes = np.array([b.count(",") + 1 for b in bodies], dtype=np.int64)
+        values = np.fromstring(",".join(bodies), dtype=np.int64, sep=",")
+    except (TosdError, ValueError):
+        return None
+    if len(values) != sizes.sum() or (sizes < 5).any() or (np.abs(values) >= _LIMIT).any():
+        return None
+    first = np.cumsum(sizes) - sizes
+    head = (first[:, None] + np.arange(4)).ravel()
+    boxes = values[head].reshape(-1, 4)
+    keep = np.ones(len(values), dtype=bool)
+    keep[head] = False
+    runs, counts = values[keep], sizes - 4
+    if rle_check(runs, counts, boxes) is not None:
+        return None
+    frames = np.array(at, dtype=np.int64)
+    out = RegionList.build(items)
+    kinds = out.kinds.copy()
+    kinds[frames] = MASK
+    masks = _CodedMasks(frames, runs, counts, boxes, optimize=True)
+    coded = MaskRuns.of_rle(runs, counts, boxes, optimize=True)
+    return RegionList(kinds, out.codes, out.params, masks, coded)
 
 
 def _float_text(v: float) -> str:
@@ -185,43 +319,78 @@ def region_binary(regions: RegionList) -> bytes:
     return b"".join(parts)
 
 
+_HEAD = struct.Struct("<hI")
+_CODE = struct.Struct("<I")
+_RECT = struct.Struct("<ffff")
+_COUNT = struct.Struct("<H")
+_MASK = struct.Struct("<hhHHH")
+
+
 def read_region_binary(
     data: bytes, error: type[TosdError] = TosdError, source: str | Path = ""
 ) -> RegionList:
     """Regions of a binary trajectory (masks kept as stored, not cropped: the toolkit's
     ``read_trajectory_binary``)."""
-    items: list[int | FloatArray | MaskRegion] = []
     try:
-        _, length = struct.unpack_from("<hI", data, 0)
-        off = 6
+        _, length = _HEAD.unpack_from(data, 0)
+    except struct.error:
+        raise error(f"{source}: truncated or not a VOT binary trajectory") from None
+    if length > (len(data) - 6) // 5:  # every frame takes 5 bytes or more
+        raise error(f"{source}: truncated or not a VOT binary trajectory")
+    kinds = np.zeros(length, dtype=np.int8)
+    codes = np.zeros(length, dtype=np.int64)
+    shapes: list[tuple[int, tuple[float, ...]]] = []
+    frames: list[int] = []
+    boxes: list[tuple[int, int, int, int]] = []
+    parts: list[NDArray[np.uint16]] = []
+    off = 6
+    try:
         for i in range(length):
             kind = data[off]
             off += 1
             if kind == SPECIAL:
-                items.append(struct.unpack_from("<I", data, off)[0])
+                codes[i] = _CODE.unpack_from(data, off)[0]
                 off += 4
             elif kind == RECTANGLE:
-                items.append(np.array(struct.unpack_from("<ffff", data, off), dtype=np.float64))
+                shapes.append((i, _RECT.unpack_from(data, off)))
                 off += 16
             elif kind == POLYGON:
-                (n,) = struct.unpack_from("<H", data, off)
+                (n,) = _COUNT.unpack_from(data, off)
                 if n < 3:
                     raise error(
                         f"{source}: frame {i + 1}: a polygon needs 3 points or more, got {n}"
                     )
-                values = struct.unpack_from(f"<{2 * n}f", data, off + 2)
-                items.append(np.array(values, dtype=np.float64))
+                shapes.append((i, struct.unpack_from(f"<{2 * n}f", data, off + 2)))
                 off += 2 + 8 * n
             elif kind == MASK:
-                x, y, w, h, n = struct.unpack_from("<hhHHH", data, off)
-                runs = struct.unpack_from(f"<{n}H", data, off + 10)
+                x, y, w, h, n = _MASK.unpack_from(data, off)
+                if off + 10 + 2 * n > len(data):
+                    raise struct.error("truncated")
+                runs = np.frombuffer(data, dtype="<u2", count=n, offset=off + 10)
                 off += 10 + 2 * n
-                try:
-                    items.append(MaskRegion(x, y, rle_decode(runs, w, h)))
-                except ValueError as exc:
-                    raise error(f"{source}: frame {i + 1}: malformed mask: {exc}") from None
+                if int(runs.sum()) > w * h:
+                    try:
+                        rle_decode(runs, w, h)
+                    except ValueError as exc:
+                        raise error(f"{source}: frame {i + 1}: malformed mask: {exc}") from None
+                frames.append(i)
+                boxes.append((x, y, w, h))
+                parts.append(runs)
             else:
                 raise error(f"{source}: frame {i + 1}: unknown region type {kind}")
     except (struct.error, IndexError):
         raise error(f"{source}: truncated or not a VOT binary trajectory") from None
-    return RegionList.build(items)
+    width = max([4] + [len(v) for _, v in shapes])
+    params = np.full((length, width), np.nan)
+    for i, v in shapes:
+        kinds[i] = RECTANGLE if len(v) == 4 else POLYGON
+        params[i, : len(v)] = v
+    if not frames:
+        return RegionList(kinds, codes, params)
+    at = np.array(frames, dtype=np.int64)
+    kinds[at] = MASK
+    values = np.concatenate(parts).astype(np.int64)
+    counts = np.array([len(p) for p in parts], dtype=np.int64)
+    box = np.array(boxes, dtype=np.int64)
+    masks = _CodedMasks(at, values, counts, box, optimize=False)
+    return RegionList(kinds, codes, params, masks, MaskRuns.of_rle(values, counts, box, False))

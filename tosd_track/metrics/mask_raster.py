@@ -54,8 +54,8 @@ def region_bounds(regions: RegionList) -> IntArray:
         out[poly] = np.stack(
             [np.nanmin(xs, 1), np.nanmin(ys, 1), np.nanmax(xs, 1), np.nanmax(ys, 1)], axis=1
         ).astype(np.int64)
-    for i, m in regions.masks.items():
-        out[i] = m.bounds
+    if len(regions.mask_frames):
+        out[regions.mask_frames] = regions.mask_runs.bounds
     return out
 
 
@@ -72,8 +72,8 @@ def region_is_empty(regions: RegionList) -> NDArray[np.bool_]:
         xs, ys = p[poly, 0::2], p[poly, 1::2]
         flat = (np.nanmin(ys, 1) == np.nanmax(ys, 1)) | (np.nanmin(xs, 1) == np.nanmax(xs, 1))
         out[poly] = flat
-    for i, m in regions.masks.items():
-        out[i] = m.is_empty()
+    if len(regions.mask_frames):
+        out[regions.mask_frames] = regions.mask_runs.empty
     return out
 
 
@@ -141,12 +141,11 @@ def _mask_spans(
     sel = np.flatnonzero(regions.kinds[frames] == MASK)
     if not len(sel):
         return
-    parts = [regions.masks[int(frames[s])].runs for s in sel]
-    counts = np.array([len(p[0]) for p in parts], dtype=np.int64)
-    pair = np.repeat(sel, counts)
-    y = np.concatenate([p[0] for p in parts]) - origin[pair, 1]
-    x0 = np.maximum(np.concatenate([p[1] for p in parts]) - origin[pair, 0], 0)
-    x1 = np.minimum(np.concatenate([p[2] for p in parts]) - origin[pair, 0], width[pair] - 1)
+    runs = regions.mask_runs.take(np.searchsorted(regions.mask_frames, frames[sel]))
+    pair = np.repeat(sel, np.diff(runs.start))
+    y = runs.row - origin[pair, 1]
+    x0 = np.maximum(runs.x0 - origin[pair, 0], 0)
+    x1 = np.minimum(runs.x1 - origin[pair, 0], width[pair] - 1)
     keep = (y >= 0) & (y < height[pair]) & (x1 >= x0)
     flat.add(row0[pair[keep]] + y[keep], x0[keep], x1[keep])
 
