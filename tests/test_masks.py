@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from tosd_track.errors import ResultFormatError
-from tosd_track.masks import MaskRegion, mask_text, parse_mask, rle_decode, rle_encode
+from tosd_track.masks import MaskRegion, MaskRuns, mask_text, parse_mask, rle_decode, rle_encode
 from tosd_track.metrics.mask_raster import toolkit_overlaps
 from tosd_track.metrics.raster import raster_overlap
 from tosd_track.region_list import (
@@ -166,3 +166,55 @@ def test_a_mask_drawn_as_its_image_is_the_same_mask() -> None:
     assert img.sum() == SMALL[:, 2:].sum()
     again = MaskRegion.from_image(img)
     assert (again.x, again.y) == (0, 3) and np.array_equal(again.mask, SMALL[:, 2:])
+
+
+def _as_drawn(regions: RegionList) -> RegionList:
+    """The same regions with every mask drawn (runs found from the arrays, not the codes)."""
+    return RegionList.build([regions.item(i) for i in range(len(regions))])
+
+
+def _pixels(runs: MaskRuns) -> list[set[tuple[int, int]]]:
+    """Each mask's set pixels ``(row, column)`` from its runs."""
+    out = []
+    for k0, k1 in zip(runs.start[:-1], runs.start[1:], strict=True):
+        spans = zip(runs.row[k0:k1], runs.x0[k0:k1], runs.x1[k0:k1], strict=True)
+        out.append({(int(r), c) for r, s, e in spans for c in range(s, e + 1)})
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    arrays(bool, st.tuples(st.integers(0, 7), st.integers(0, 9))),
+    st.integers(-3, 5),
+    st.integers(-3, 5),
+)
+def test_runs_from_codes_equal_runs_from_masks(mask: np.ndarray, x: int, y: int) -> None:
+    """Runs, bounds and emptiness found from the codes (text: cropped as the toolkit reads it,
+    a mask set only in column 0 read empty; binary: as stored, a long run split at the binary
+    stride) equal those of the drawn masks, and so do the masks themselves and the overlaps."""
+    one_col = np.zeros((3, 4), dtype=bool)
+    one_col[1:, 0] = True
+    long_run = np.ones((280, 250), dtype=bool)  # a run of more than 255 * 255 pixels: split
+    regions = RegionList.build(
+        [1, MaskRegion(x, y, mask), MaskRegion(2, 1, one_col), MaskRegion(0, 0, long_run), 2]
+    )
+    for read in (
+        parse_region_lines(region_lines(regions)),
+        read_region_binary(region_binary(regions)),
+    ):
+        assert read.coded is not None
+        drawn = _as_drawn(read)
+        a, b = read.mask_runs, drawn.mask_runs
+        assert np.array_equal(a.bounds, b.bounds) and np.array_equal(a.empty, b.empty)
+        assert _pixels(a) == _pixels(b)
+        for f in read.mask_frames:
+            m, n = read.masks[int(f)], drawn.masks[int(f)]
+            assert (m.x, m.y) == (n.x, n.y) and np.array_equal(m.mask, n.mask)
+        sub = read.subset([3, 1, 1, 0])
+        assert np.array_equal(sub.mask_runs.bounds, _as_drawn(sub).mask_runs.bounds)
+        assert _pixels(sub.mask_runs) == _pixels(_as_drawn(sub).mask_runs)
+        gt = RegionList.build([np.array([1.0, 1.0, 5.0, 4.0])] * len(read))
+        np.testing.assert_array_equal(
+            toolkit_overlaps(read, gt, (400, 400)), toolkit_overlaps(drawn, gt, (400, 400))
+        )
+        np.testing.assert_array_equal(toolkit_overlaps(read, read, (400, 400)), np.ones(5))

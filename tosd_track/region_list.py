@@ -319,6 +319,30 @@ def region_binary(regions: RegionList) -> bytes:
     return b"".join(parts)
 
 
+def _coded(
+    parts: list[NDArray[np.uint16]], boxes: list[tuple[int, int, int, int]]
+) -> tuple[IntArray, IntArray, IntArray]:
+    """The masks' codes one after another, their lengths and ``(x, y, w, h)`` as arrays."""
+    values = np.concatenate([np.zeros(0, np.uint16), *parts]).astype(np.int64)
+    counts = np.array([len(p) for p in parts], dtype=np.int64)
+    return values, counts, np.array(boxes, dtype=np.int64).reshape(-1, 4)
+
+
+def _check_masks(
+    parts: list[NDArray[np.uint16]],
+    boxes: list[tuple[int, int, int, int]],
+    frames: list[int],
+    error: type[TosdError],
+    source: str | Path,
+) -> None:
+    """The error of the first mask whose code :func:`~tosd_track.masks.rle_decode` refuses."""
+    if not parts:
+        return
+    bad = rle_check(*_coded(parts, boxes))
+    if bad is not None:
+        raise error(f"{source}: frame {frames[bad[0]] + 1}: malformed mask: {bad[1]}")
+
+
 _HEAD = struct.Struct("<hI")
 _CODE = struct.Struct("<I")
 _RECT = struct.Struct("<ffff")
@@ -366,20 +390,18 @@ def read_region_binary(
                 x, y, w, h, n = _MASK.unpack_from(data, off)
                 if off + 10 + 2 * n > len(data):
                     raise struct.error("truncated")
-                runs = np.frombuffer(data, dtype="<u2", count=n, offset=off + 10)
+                parts.append(np.frombuffer(data, dtype="<u2", count=n, offset=off + 10))
                 off += 10 + 2 * n
-                if int(runs.sum()) > w * h:
-                    try:
-                        rle_decode(runs, w, h)
-                    except ValueError as exc:
-                        raise error(f"{source}: frame {i + 1}: malformed mask: {exc}") from None
                 frames.append(i)
                 boxes.append((x, y, w, h))
-                parts.append(runs)
             else:
                 raise error(f"{source}: frame {i + 1}: unknown region type {kind}")
-    except (struct.error, IndexError):
+    except (struct.error, IndexError, TosdError) as exc:
+        _check_masks(parts, boxes, frames, error, source)  # an earlier frame's error first
+        if isinstance(exc, TosdError):
+            raise
         raise error(f"{source}: truncated or not a VOT binary trajectory") from None
+    _check_masks(parts, boxes, frames, error, source)
     width = max([4] + [len(v) for _, v in shapes])
     params = np.full((length, width), np.nan)
     for i, v in shapes:
@@ -389,8 +411,6 @@ def read_region_binary(
         return RegionList(kinds, codes, params)
     at = np.array(frames, dtype=np.int64)
     kinds[at] = MASK
-    values = np.concatenate(parts).astype(np.int64)
-    counts = np.array([len(p) for p in parts], dtype=np.int64)
-    box = np.array(boxes, dtype=np.int64)
+    values, counts, box = _coded(parts, boxes)
     masks = _CodedMasks(at, values, counts, box, optimize=False)
     return RegionList(kinds, codes, params, masks, MaskRuns.of_rle(values, counts, box, False))

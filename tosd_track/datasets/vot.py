@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
-from ..masks import MaskRegion
-from ..region_list import RECTANGLE, RegionList, parse_region_lines
+from ..region_list import POLYGON, RECTANGLE, RegionList, parse_region_lines
 from ..regions import boxes_to_polygons, init_box, polygons_to_boxes_minmax
-from .sequence import IMAGE_SUFFIXES, Sequence, read_image
+from .annotations import image_size
+from .sequence import IMAGE_SUFFIXES, Sequence
 from .textio import parse_number_lines, read_lines
 
 __all__ = ["load_vot", "load_vot_sequence", "regions_to_polygons"]
@@ -137,33 +137,31 @@ def _shape_ground_truth(gt_path: Path) -> _GroundTruth:
     return _GroundTruth(boxes, polygons, init, RegionList.build(items))
 
 
-def _mask_box(m: MaskRegion) -> NDArray[np.float64]:
-    """The toolkit's rectangle of a mask (``Mask.convert``: ``w = right - left``); NaN if empty."""
-    if not m.mask.any():
-        return np.full(4, np.nan)
-    left, top, right, bottom = m.bounds
-    return np.array([left, top, right - left, bottom - top], dtype=np.float64)
-
-
 def _mask_ground_truth(gt_path: Path, size: tuple[int, int]) -> _GroundTruth:
-    """Ground truth with masks (VOT2020 and later); boxes are the toolkit's rectangles of them."""
+    """Ground truth with masks (VOT2020 and later); boxes are the toolkit's rectangles of them
+    (``Mask.convert``: ``w = right - left``; NaN for an empty mask), found from the masks'
+    runs without drawing them."""
     regions = parse_region_lines(read_lines(gt_path, DatasetError), DatasetError, gt_path)
     w, h = size
     boxes = np.full((len(regions), 4), np.nan)
-    for i in range(len(regions)):
-        r = regions.item(i)
-        if isinstance(r, MaskRegion):
-            left, top, right, bottom = r.bounds
-            if r.mask.any() and (left < 0 or top < 0 or right >= w or bottom >= h):
-                raise DatasetError(
-                    f"{gt_path}:{i + 1}: mask pixels {left}..{right} x {top}..{bottom} outside "
-                    f"the {w} x {h} image"
-                )
-            boxes[i] = _mask_box(r)
-        elif regions.kinds[i] == RECTANGLE:
-            boxes[i] = r
-        elif not isinstance(r, int):
-            boxes[i] = polygons_to_boxes_minmax(r)[0]
+    rect = np.flatnonzero(regions.kinds == RECTANGLE)
+    boxes[rect] = regions.params[rect, :4]
+    for i in np.flatnonzero(regions.kinds == POLYGON):
+        row = regions.params[i]
+        boxes[i] = polygons_to_boxes_minmax(row[np.isfinite(row)])[0]
+    frames, runs = regions.mask_frames, regions.mask_runs
+    if len(frames):
+        left, top, right, bottom = runs.bounds.T
+        full = np.diff(runs.start) > 0  # a mask with set pixels
+        outside = full & ((left < 0) | (top < 0) | (right >= w) | (bottom >= h))
+        if outside.any():
+            k = int(np.flatnonzero(outside)[0])
+            raise DatasetError(
+                f"{gt_path}:{frames[k] + 1}: mask pixels {left[k]}..{right[k]} x "
+                f"{top[k]}..{bottom[k]} outside the {w} x {h} image"
+            )
+        got = np.stack([left, top, right - left, bottom - top], axis=1).astype(np.float64)
+        boxes[frames] = np.where(full[:, None], got, np.nan)
     return _GroundTruth(boxes, None, tuple(float(v) for v in boxes[0]), regions)
 
 
@@ -182,7 +180,7 @@ def load_vot_sequence(seq_dir: str | Path) -> Sequence:
     frames = _frames(seq_dir)
     if not frames:
         raise DatasetError(f"sequence {seq_dir.name}: no frames in {seq_dir}")
-    h, w = read_image(frames[0]).shape[:2]
+    w, h = image_size(frames[0])  # from the header where it says for sure
     if _holds_masks(gt_path):
         gt = _mask_ground_truth(gt_path, (w, h))
     else:

@@ -153,20 +153,33 @@ def _mask_spans(
 def _shared(
     a: tuple[IntArray, IntArray, IntArray], b: tuple[IntArray, IntArray, IntArray]
 ) -> tuple[IntArray, IntArray]:
-    """Per shared scan row, the pixels both span sets cover: a sweep over the sorted span ends
-    (each set's spans are disjoint within a row, so its coverage is 0 or 1)."""
-    rows = np.concatenate([a[0], a[0], b[0], b[0]])
-    xs = np.concatenate([a[1], a[2] + 1, b[1], b[2] + 1])
-    na, nb = len(a[0]), len(b[0])
-    da = np.concatenate([np.ones(na), -np.ones(na), np.zeros(2 * nb)]).astype(np.int64)
-    db = np.concatenate([np.zeros(2 * na), np.ones(nb), -np.ones(nb)]).astype(np.int64)
-    # one integer key per end (row major, then column): a single sort instead of a lexsort
-    span = int(xs.max()) + 1 if len(xs) else 1
-    order = np.argsort(rows * span + xs, kind="stable")
-    rows, xs, da, db = rows[order], xs[order], da[order], db[order]
-    both = (np.cumsum(da) > 0) & (np.cumsum(db) > 0)
-    seg = np.where(rows[1:] == rows[:-1], xs[1:] - xs[:-1], 0)
-    return rows[:-1], np.where(both[:-1], seg, 0)
+    """Per span of one set (its scan row, and its pixels that the other set's spans cover).
+
+    Each set's spans are disjoint within a row; with one integer key per pixel (row major),
+    the other set, sorted, gives ``cover(k)``, its pixels before key ``k``, by a binary search,
+    and a span ``[s, e]`` shares ``cover(e + 1) - cover(s)`` pixels with it.
+    """
+    if not len(a[0]) or not len(b[0]):
+        return a[0], np.zeros(len(a[0]), dtype=np.int64)
+    span = int(max(a[2].max(), b[2].max())) + 2
+    keys = [(r * span + x0, r * span + x1 + 1) for r, x0, x1 in (a, b)]
+    ordered = [bool((k[0][1:] >= k[0][:-1]).all()) for k in keys]
+    rows = a[0]
+    if ordered[0] and not ordered[1]:  # search the sorted one
+        keys.reverse()
+        rows = b[0]
+    (qs, qe), (bs, be) = keys
+    if not (ordered[0] or ordered[1]):
+        order = np.argsort(bs, kind="stable")
+        bs, be = bs[order], be[order]
+    before = np.concatenate([[0], np.cumsum(be - bs)])
+
+    def cover(k: IntArray) -> IntArray:
+        j = np.searchsorted(bs, k, side="right") - 1
+        jj = np.maximum(j, 0)
+        return np.where(j >= 0, before[jj] + np.minimum(k, be[jj]) - bs[jj], 0)
+
+    return rows, cover(qe) - cover(qs)
 
 
 def _masked(
