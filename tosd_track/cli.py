@@ -94,12 +94,12 @@ def _at_least_one(text: str) -> int:
 
 
 def _score(args: argparse.Namespace) -> int:
+    out = args.out or os.path.join("out", f"score-{args.kind}")
+    if args.stack not in (None, "vot2018/shortterm"):
+        return _score_stack(args, out)  # without the imports below (about 45 ms)
     from .evaluate import score
     from .protocols import protocol_for
 
-    out = args.out or os.path.join("out", f"score-{args.kind}")
-    if args.stack not in (None, "vot2018/shortterm"):
-        return _score_stack(args, out)
     report = score(
         args.kind,
         args.results,
