@@ -54,8 +54,8 @@ def region_bounds(regions: RegionList) -> IntArray:
         out[poly] = np.stack(
             [np.nanmin(xs, 1), np.nanmin(ys, 1), np.nanmax(xs, 1), np.nanmax(ys, 1)], axis=1
         ).astype(np.int64)
-    for i, m in regions.masks.items():
-        out[i] = m.bounds
+    if len(regions.mask_frames):
+        out[regions.mask_frames] = regions.mask_runs.bounds
     return out
 
 
@@ -72,8 +72,8 @@ def region_is_empty(regions: RegionList) -> NDArray[np.bool_]:
         xs, ys = p[poly, 0::2], p[poly, 1::2]
         flat = (np.nanmin(ys, 1) == np.nanmax(ys, 1)) | (np.nanmin(xs, 1) == np.nanmax(xs, 1))
         out[poly] = flat
-    for i, m in regions.masks.items():
-        out[i] = m.is_empty()
+    if len(regions.mask_frames):
+        out[regions.mask_frames] = regions.mask_runs.empty
     return out
 
 
@@ -141,12 +141,11 @@ def _mask_spans(
     sel = np.flatnonzero(regions.kinds[frames] == MASK)
     if not len(sel):
         return
-    parts = [regions.masks[int(frames[s])].runs for s in sel]
-    counts = np.array([len(p[0]) for p in parts], dtype=np.int64)
-    pair = np.repeat(sel, counts)
-    y = np.concatenate([p[0] for p in parts]) - origin[pair, 1]
-    x0 = np.maximum(np.concatenate([p[1] for p in parts]) - origin[pair, 0], 0)
-    x1 = np.minimum(np.concatenate([p[2] for p in parts]) - origin[pair, 0], width[pair] - 1)
+    runs = regions.mask_runs.take(np.searchsorted(regions.mask_frames, frames[sel]))
+    pair = np.repeat(sel, np.diff(runs.start))
+    y = runs.row - origin[pair, 1]
+    x0 = np.maximum(runs.x0 - origin[pair, 0], 0)
+    x1 = np.minimum(runs.x1 - origin[pair, 0], width[pair] - 1)
     keep = (y >= 0) & (y < height[pair]) & (x1 >= x0)
     flat.add(row0[pair[keep]] + y[keep], x0[keep], x1[keep])
 
@@ -154,20 +153,33 @@ def _mask_spans(
 def _shared(
     a: tuple[IntArray, IntArray, IntArray], b: tuple[IntArray, IntArray, IntArray]
 ) -> tuple[IntArray, IntArray]:
-    """Per shared scan row, the pixels both span sets cover: a sweep over the sorted span ends
-    (each set's spans are disjoint within a row, so its coverage is 0 or 1)."""
-    rows = np.concatenate([a[0], a[0], b[0], b[0]])
-    xs = np.concatenate([a[1], a[2] + 1, b[1], b[2] + 1])
-    na, nb = len(a[0]), len(b[0])
-    da = np.concatenate([np.ones(na), -np.ones(na), np.zeros(2 * nb)]).astype(np.int64)
-    db = np.concatenate([np.zeros(2 * na), np.ones(nb), -np.ones(nb)]).astype(np.int64)
-    # one integer key per end (row major, then column): a single sort instead of a lexsort
-    span = int(xs.max()) + 1 if len(xs) else 1
-    order = np.argsort(rows * span + xs, kind="stable")
-    rows, xs, da, db = rows[order], xs[order], da[order], db[order]
-    both = (np.cumsum(da) > 0) & (np.cumsum(db) > 0)
-    seg = np.where(rows[1:] == rows[:-1], xs[1:] - xs[:-1], 0)
-    return rows[:-1], np.where(both[:-1], seg, 0)
+    """Per span of one set (its scan row, and its pixels that the other set's spans cover).
+
+    Each set's spans are disjoint within a row; with one integer key per pixel (row major),
+    the other set, sorted, gives ``cover(k)``, its pixels before key ``k``, by a binary search,
+    and a span ``[s, e]`` shares ``cover(e + 1) - cover(s)`` pixels with it.
+    """
+    if not len(a[0]) or not len(b[0]):
+        return a[0], np.zeros(len(a[0]), dtype=np.int64)
+    span = int(max(a[2].max(), b[2].max())) + 2
+    keys = [(r * span + x0, r * span + x1 + 1) for r, x0, x1 in (a, b)]
+    ordered = [bool((k[0][1:] >= k[0][:-1]).all()) for k in keys]
+    rows = a[0]
+    if ordered[0] and not ordered[1]:  # search the sorted one
+        keys.reverse()
+        rows = b[0]
+    (qs, qe), (bs, be) = keys
+    if not (ordered[0] or ordered[1]):
+        order = np.argsort(bs, kind="stable")
+        bs, be = bs[order], be[order]
+    before = np.concatenate([[0], np.cumsum(be - bs)])
+
+    def cover(k: IntArray) -> IntArray:
+        j = np.searchsorted(bs, k, side="right") - 1
+        jj = np.maximum(j, 0)
+        return np.where(j >= 0, before[jj] + np.minimum(k, be[jj]) - bs[jj], 0)
+
+    return rows, cover(qe) - cover(qs)
 
 
 def _masked(
