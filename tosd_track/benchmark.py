@@ -420,7 +420,7 @@ def _run_stack(cfg: BenchConfig, executor: Executor | None, say: Any) -> dict[st
             for t in cfg.trackers
             for exp in stack.experiments
             for s in sequences
-            for r in range(1, getattr(exp, "repetitions", 1) + 1)
+            for r in range(1, exp.repetitions + 1)
         ]
         failed = _run_locked(cfg, tasks, executor, say)
         report = score_stack(
@@ -429,7 +429,7 @@ def _run_stack(cfg: BenchConfig, executor: Executor | None, say: Any) -> dict[st
             cfg.data,
             trackers={tracker_folder(t): t for t in cfg.trackers},
             failed=failed,
-            sequences=[s.name for s in sequences],
+            loaded=sequences,  # read once, above
             allow_empty=True,
         )
         atomic_write_text(cfg.out / "report.json", json.dumps(report, indent=1) + "\n")

@@ -24,14 +24,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
+from typing import ClassVar
 
 from .datasets import Sequence
 from .datasets.redetection import Redetection, make_redetection_sequence
 from .errors import ConfigError, DatasetError, TosdError
-from .metrics.multistart import anchor_frames
-from .multistart_run import MultistartRun, Output, run_from, write_run
+from .multistart_run import MultistartRun, Output, multistart_starts, run_from, write_run
 from .protocols import Run
 from .realtime import Realtime
 from .region_list import MASK
@@ -70,19 +68,11 @@ class Multistart:
     realtime: Realtime | None = None
     boxes_only: bool = False
 
-    def _runs(self, seq: Sequence) -> list[tuple[int, bool]]:
-        anchor = seq.values.get("anchor")
-        forward, backward = anchor_frames(anchor if anchor is not None else np.zeros(len(seq)))
-        if not forward and not backward:
-            raise DatasetError(
-                f"sequence {seq.name}: no anchor frames (anchor.value) for the {self.name} "
-                "multistart experiment"
-            )
-        return [(f, False) for f in forward] + [(b, True) for b in backward]
+    repetitions: ClassVar[int] = 1  # deterministic starts: one run per anchor
 
     def check(self, seq: Sequence) -> None:
         """Refuse, before anything runs, a sequence this experiment cannot run on."""
-        self._runs(seq)
+        multistart_starts(seq)
 
     def prepare(self, seq: Sequence, cache: Path) -> Sequence:
         """The sequence the experiment runs on (this one: as it is)."""
@@ -91,7 +81,7 @@ class Multistart:
     def run(self, tracker: SingleTracker, seq: Sequence, tracker_dir: Path, repetition: int) -> Run:
         folder = tracker_dir / self.name / seq.name
         frames, seconds = 0, 0.0
-        for anchor, reverse in self._runs(seq):
+        for anchor, reverse in multistart_starts(seq):
             run = run_from(
                 tracker, seq, anchor, reverse, _output(seq, self.boxes_only), self.realtime
             )
@@ -106,7 +96,7 @@ class Multistart:
             _finished(
                 folder / f"{multistart_run_name(seq.name, a)}.bin", a + 1 if rev else len(seq) - a
             )
-            for a, rev in self._runs(seq)
+            for a, rev in multistart_starts(seq)
         )
 
 

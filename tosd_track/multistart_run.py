@@ -37,6 +37,7 @@ from .runner import run_frames as run_schedule
 __all__ = [
     "MultistartRun",
     "Output",
+    "multistart_starts",
     "run_from",
     "run_multistart",
     "write_multistart_runs",
@@ -113,6 +114,16 @@ def run_from(
     return MultistartRun(start, reverse, RegionList.build(items), seconds, confidence)
 
 
+def multistart_starts(seq: Sequence) -> list[tuple[int, bool]]:
+    """The runs of a multistart experiment on ``seq``: ``(anchor frame, reverse)``, forward
+    anchors first, then backward ones (the toolkit's order). No anchors is a
+    :class:`DatasetError`."""
+    forward, backward = anchor_frames(seq.values.get("anchor", np.zeros(len(seq))))
+    if not forward and not backward:
+        raise DatasetError(f"sequence {seq.name}: no anchor frames (anchor.value) for multistart")
+    return [(f, False) for f in forward] + [(b, True) for b in backward]
+
+
 def run_multistart(
     tracker: SingleTracker,
     seq: Sequence,
@@ -123,14 +134,9 @@ def run_multistart(
     """Every anchor's run of ``tracker`` on ``seq`` (see the module docstring and
     :func:`run_from`). A sequence without anchors, or an anchor frame without a target, is a
     :class:`DatasetError`."""
-    if output not in ("rectangle", "mask"):
-        raise ValueError(f"output must be 'rectangle' or 'mask', got {output!r}")
-    forward, backward = anchor_frames(seq.values.get("anchor", np.zeros(len(seq))))
-    if not forward and not backward:
-        raise DatasetError(f"sequence {seq.name}: no anchor frames (anchor.value) for multistart")
     return [
         run_from(tracker, seq, a, reverse, output, realtime, timer)
-        for a, reverse in [(f, False) for f in forward] + [(b, True) for b in backward]
+        for a, reverse in multistart_starts(seq)
     ]
 
 

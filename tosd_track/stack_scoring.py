@@ -26,8 +26,6 @@ from collections.abc import Sequence as SequenceABC
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from . import __version__
 from .datasets import Sequence, select_sequences
 from .datasets.redetection import Redetection, redetection_frames
@@ -44,7 +42,7 @@ from .metrics.multistart import (
 from .metrics.redetection import average_redetection, sequence_redetection
 from .metrics.unsupervised import average_accuracy, sequence_accuracy
 from .outputs import output_folder
-from .region_list import SPECIAL, RegionList
+from .region_list import RegionList
 from .results.longterm import read_longterm_runs
 from .results.multistart import read_multistart_runs, read_repetitions
 from .results.otb import atomic_write_text
@@ -256,7 +254,7 @@ def _score_redetection(tracker_dir: Path, sequences: list[Sequence]) -> dict[str
             + [made.intended_region] * (t.length - t.initialization)
         )
         overlaps = toolkit_overlaps(traj, gt, made.size)
-        score = sequence_redetection(overlaps, _conf_nan(traj, conf), t.initialization)
+        score = sequence_redetection(overlaps, conf, t.initialization)
         scores.append(score)
         runs.append(got)
         gts.append(gt)
@@ -277,13 +275,6 @@ def _score_redetection(tracker_dir: Path, sequences: list[Sequence]) -> dict[str
     }
 
 
-def _conf_nan(traj: RegionList, conf: Any) -> Any:
-    """Confidences with the initialisation frame (a special code, no confidence) as NaN."""
-    out = np.array(conf, dtype=np.float64)
-    out[traj.kinds == SPECIAL] = np.nan
-    return out
-
-
 def score_stack(
     stack: str,
     results: str | Path,
@@ -293,10 +284,12 @@ def score_stack(
     failed: Mapping[str, Mapping[str, str]] | None = None,
     sequences: SequenceABC[str] | None = None,
     allow_empty: bool = False,
+    loaded: SequenceABC[Sequence] | None = None,
 ) -> dict[str, Any]:
     """Score the tracker folders under ``results`` (every one, or ``trackers``: folder -> name)
     on the experiments of ``stack`` against the VOT dataset ``data`` (or the named
-    ``sequences`` of it); write ``report.json`` and the plots to ``out`` if given.
+    ``sequences`` of it; ``loaded``: those sequences as already read, ``data`` then only
+    naming the dataset); write ``report.json`` and the plots to ``out`` if given.
 
     Report (schema ``tosd-track-stack-report``, version 2; the JSON Schema is
     ``tosd_track/schemas/stack-report-v2.schema.json``): ``{"stack", "dataset", "experiments":
@@ -313,9 +306,12 @@ def score_stack(
     results = Path(results)
     if not results.is_dir():
         raise ResultFormatError(f"{results}: results folder not found")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        seqs = select_sequences(load_vot(data), sequences)
+    if loaded is not None:
+        seqs = list(loaded)
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            seqs = select_sequences(load_vot(data), sequences)
     report: dict[str, Any] = {
         "schema": STACK_REPORT_SCHEMA,
         "version": STACK_REPORT_VERSION,

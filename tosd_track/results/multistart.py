@@ -12,15 +12,13 @@ initialisation code ``1``; regions may be rectangles, polygons or masks
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
 from ..datasets.textio import read_lines
 from ..errors import ResultFormatError
 from ..region_list import RegionList, parse_region_lines, read_region_binary, region_binary
-from .otb import find_result_folder
+from .otb import atomic_write_bytes, find_result_folder
 
 __all__ = [
     "multistart_run_name",
@@ -101,13 +99,5 @@ def write_multistart_run(
     path = (
         Path(tracker_dir) / experiment / seq_name / f"{multistart_run_name(seq_name, anchor)}.bin"
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(region_binary(regions))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_bytes(path, region_binary(regions))
     return path
