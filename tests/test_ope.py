@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tosd_track.metrics.ope import clean_predictions, evaluate_ope, score_sequence
+from tosd_track.metrics.conventions import GOT10K, score_one_pass
+from tosd_track.metrics.ope import evaluate_ope, score_sequence
 from tosd_track.results import find_result_file, read_otb_result
 
 got10k_metrics = pytest.importorskip("got10k.utils.metrics")
@@ -62,11 +63,28 @@ def test_ground_truth_against_itself() -> None:
 
 
 def test_first_frame_and_bad_predictions() -> None:
+    """Frame 1 is the ground truth; a NaN or zero-size box is a miss (got10k), not carried on."""
     gt = np.array([[10, 10, 20, 20]] * 4, float)
     pred = np.array([[0, 0, 1, 1], [10, 10, 20, 20], [np.nan] * 4, [5, 5, 0, 7]], float)
-    cleaned = clean_predictions(pred, gt)
-    np.testing.assert_array_equal(cleaned, [[10, 10, 20, 20]] * 4)
-    assert score_sequence(pred, gt).pr == 1.0
+    s = score_sequence(pred, gt)
+    assert s.success_curve[0] == 0.5  # frames 1 and 2 overlap; the NaN and empty boxes do not
+    # the empty box's centre (4.5, 8) is 18.9 px from (19.5, 19.5): within 19 px, not 18
+    np.testing.assert_array_equal(s.precision_curve[18:21], [0.5, 0.75, 0.75])
+    assert s.precision_curve[-1] == 0.75  # the NaN centre passes no threshold
+
+
+def test_evaluate_ope_is_the_got10k_convention() -> None:
+    """One scorer: evaluate_ope gives score_one_pass's got10k curves bit for bit."""
+    preds, gts = _random_set(8, n_seq=5)
+    preds[1][3:9] = np.nan
+    preds[2][4:6, 2] = 0.0
+    names = list("abcde")
+    a = evaluate_ope(preds, gts, names, {"a": ["OCC"], "c": ["OCC"]})
+    b = score_one_pass(preds, gts, GOT10K, names, {"a": ["OCC"], "c": ["OCC"]})
+    for x, y in [(a, b), (a.attributes["OCC"], b.attributes["OCC"])]:
+        for curve in ("success_curve", "precision_curve", "norm_precision_curve"):
+            np.testing.assert_array_equal(getattr(x, curve), getattr(y, curve))
+    assert a.sequences["b"].sr < evaluate_ope(gts[1:2], gts[1:2]).sr
 
 
 def test_per_attribute_and_per_sequence() -> None:

@@ -25,20 +25,20 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from collections.abc import Sequence as Seq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ConfigError, DatasetError, ResultFormatError
-from .ope import OPEScore
 
 __all__ = [
     "CONVENTIONS",
     "OFFICIAL",
     "ConventionScore",
     "OPERules",
+    "OPEScore",
     "one_pass_rules",
     "refusal",
     "score_one_pass",
@@ -48,6 +48,44 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 Outcome = Literal["formula", "miss", "hit"]
 Validity = Literal["none", "positive_size", "positive_corner", "positive_centre"]
+
+
+PRECISION_AT = 20  # px: PR is read at 20 pixels
+NORM_PRECISION_AT = 20  # index of 0.2 on the normalized thresholds
+
+
+@dataclass(frozen=True, eq=False)
+class OPEScore:
+    """One-pass-evaluation figures of one tracker, for one sequence or averaged over many."""
+
+    success_curve: FloatArray
+    precision_curve: FloatArray
+    norm_precision_curve: FloatArray
+    n_frames: int
+    sequences: Mapping[str, OPEScore] = field(default_factory=dict)
+    attributes: Mapping[str, OPEScore] = field(default_factory=dict)
+
+    @property
+    def sr(self) -> float:
+        """Success rate = area under the success curve (mean over the 21 thresholds)."""
+        return float(np.mean(self.success_curve))
+
+    auc = sr
+
+    @property
+    def sr50(self) -> float:
+        """Fraction of frames with IoU > 0.5."""
+        return float(self.success_curve[10])
+
+    @property
+    def pr(self) -> float:
+        """Precision at 20 pixels."""
+        return float(self.precision_curve[PRECISION_AT])
+
+    @property
+    def norm_pr(self) -> float:
+        """Normalized precision at 0.2."""
+        return float(self.norm_precision_curve[NORM_PRECISION_AT])
 
 
 def _numpy_steps(stop: float, step: float) -> tuple[float, ...]:
