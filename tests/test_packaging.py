@@ -61,6 +61,14 @@ out["tosd_track_file"] = tosd_track.__file__
 out["peers_file"] = tosd_track.peers.__file__
 out["cv_names"] = [n for n in known_trackers() if n.startswith("cv:")]
 out["csrt_module"] = type(make_tracker("cv:CSRT")).__module__
+# every module of the installed package imports (what each needs is declared:
+# tests/test_dependencies.py checks the imports against pyproject.toml)
+import importlib, pkgutil
+out["modules"] = sorted(
+    m.name
+    for m in pkgutil.walk_packages(tosd_track.__path__, "tosd_track.")
+    if importlib.import_module(m.name)
+)
 for dist in ("tosd-track", "trackers"):
     d = md.distribution(dist)
     out[dist] = {"at": str(d.locate_file("")), "files": [str(f) for f in d.files or ()]}
@@ -189,6 +197,15 @@ def test_installs_beside_pypi_trackers(wheel: Path, other: str, tmp_path: Path) 
     assert Path(got["tosd_track_file"]) == purelib / "tosd_track/__init__.py"
     assert Path(got["peers_file"]) == purelib / "tosd_track/peers/__init__.py"
     assert "cv:CSRT" in got["cv_names"] and got["csrt_module"] == "tosd_track.peers.opencv"
+    files = {
+        ".".join((LAYOUT[folder], *p.relative_to(REPO / folder).with_suffix("").parts))
+        .replace("/", ".")
+        .removesuffix(".__init__")
+        for folder in LAYOUT
+        for p in (REPO / folder).rglob("*.py")
+        if "__pycache__" not in p.parts
+    }
+    assert set(got["modules"]) == files - {"tosd_track"}
 
     # the installed command still resolves `cv:` names to our adapters
     frames, boxes = _frames()

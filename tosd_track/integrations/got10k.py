@@ -25,7 +25,7 @@ try:
     from got10k.trackers import Tracker as _Got10kTracker
 except ImportError as exc:  # pragma: no cover
     raise ConfigError(
-        "the got10k adapter needs the got10k package (pip install got10k six)"
+        "the got10k adapter needs the got10k package: pip install 'tosd-track[got10k]'"
     ) from exc
 
 __all__ = ["TOSDGot10k"]
