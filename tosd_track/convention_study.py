@@ -32,7 +32,7 @@ from .metrics.conventions import (
 )
 from .outputs import output_folder
 from .protocols import OnePass, protocol_for
-from .results.otb import atomic_write_text, find_result_file, read_otb_result
+from .results.otb import atomic_write_text, find_one_pass_result, read_otb_result
 from .scoring import OTB_LAYOUT, tracker_dirs
 
 __all__ = [
@@ -193,9 +193,10 @@ def _read(tdir: Path, sequences: Seq[Sequence], notes: list[str]) -> _Inputs:
     got = _Inputs([], [], [], [], [])
     for seq in sequences:
         try:
-            path = find_result_file(tdir, seq.name)
-            if path is None:
+            files = find_one_pass_result(tdir, seq.name)
+            if files is None:
                 continue
+            path = files.boxes
             boxes = read_otb_result(path)
         except ResultFormatError as exc:
             notes.append(f"{exc}; sequence not scored")

@@ -7,7 +7,8 @@ of the project (``bench``, ``score``, the report) asks the protocol and never br
 kind.
 
 * :class:`OnePass` (``kind = "otb"``): OTB's one-pass evaluation; results in the pysot layout
-  ``<Tracker>/<Seq>.txt`` with got10k's ``times/<Seq>_time.txt``. It reads any one-pass
+  ``<Tracker>/<Seq>.txt`` with got10k's ``times/<Seq>_time.txt`` (and reads the GOT-10k
+  toolkit's and pytracking's layouts, :mod:`tosd_track.results.otb`). It reads any one-pass
   dataset kind of :data:`~tosd_track.datasets.ONE_PASS_DATASETS` (``lasot``, ``uav123``,
   ``got10k``...), named by its ``dataset``.
 * :class:`Supervised` (``kind = "vot"``): VOT2018's supervised protocol; results in the VOT
@@ -232,10 +233,10 @@ class OnePass(EvalProtocol):
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         """The tracker's boxes ``(N, 4)`` ``x, y, w, h`` on ``seq`` (None: no result file);
         an unreadable file is a :class:`~tosd_track.errors.ResultFormatError`."""
-        from .results.otb import find_result_file
+        from .results.otb import find_one_pass_result
 
-        path = find_result_file(tracker_dir, seq.name)
-        return None if path is None else read_otb_result(path)
+        files = find_one_pass_result(tracker_dir, seq.name)
+        return None if files is None else read_otb_result(files.boxes)
 
 
 @dataclass(frozen=True)

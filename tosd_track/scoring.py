@@ -1,7 +1,9 @@
 """Score result folders made by any toolkit against a dataset (readers -> results -> scorers).
 
 ``results_dir`` holds one folder per tracker: ``<Tracker>/<Seq>.txt`` for one-pass results
-(pysot, got10k; got10k's ``times/<Seq>_time.txt`` give the speed) or
+(pysot, got10k; got10k's ``times/<Seq>_time.txt`` give the speed; also the GOT-10k toolkit's
+``<Tracker>/<Seq>/<Seq>_001.txt`` and pytracking's ``<tracker>/<param>_<run>/<Seq>.txt``, see
+:mod:`tosd_track.results.otb`) or
 ``<Tracker>/baseline/<seq>/<seq>_001.txt`` for supervised VOT results (``_time.value`` beside).
 
 Nothing is dropped silently: a tracker folder missing sequences is scored on what it has, and
@@ -30,7 +32,7 @@ from .errors import ResultFormatError
 from .metrics.conventions import GOT10K, OPERules, refusal, score_one_pass
 from .metrics.ope import OPEScore
 from .metrics.vot import Convention, VOTScore, evaluate_vot, scoring_convention
-from .results.otb import find_result_file, holds_otb_results, read_otb_result, read_times
+from .results.otb import find_one_pass_result, holds_otb_results, read_otb_result, read_times
 from .results.vot import find_vot_results, holds_vot_results, read_vot_result
 
 __all__ = [
@@ -75,14 +77,16 @@ class ScoredSet:
 
 @dataclass(frozen=True)
 class ResultLayout:
-    """Where a protocol's result files lie in a tracker folder: a pattern for messages, and a
-    test that a folder holds any."""
+    """Where a protocol's result files lie in a tracker folder: a pattern for messages, a test
+    that a folder holds any, and whether a folder of run folders is a tracker's (``nested``:
+    pytracking's ``<tracker>/<param>_<run>/<Seq>.txt``, each run scored as ``tracker/run``)."""
 
     pattern: str
     holds: Callable[[Path], bool]
+    nested: bool = False
 
 
-OTB_LAYOUT = ResultLayout("<Tracker>/<Seq>.txt", holds_otb_results)
+OTB_LAYOUT = ResultLayout("<Tracker>/<Seq>.txt", holds_otb_results, nested=True)
 VOT_LAYOUT = ResultLayout("<Tracker>/baseline/<seq>/<seq>_001.txt", holds_vot_results)
 
 
@@ -140,23 +144,40 @@ def tracker_dirs(
     if trackers is not None:
         return [(p, trackers[p.name]) for p in dirs if p.name in trackers]
     if layout is not None:
+        found = [(p, p.name) for p in dirs if layout.holds(p)]
+        # a run folder that is one of those trackers (a link to the results folder) is no run
+        seen = {p.resolve() for p, _ in found}
         for p in entries:
             if p.is_symlink() and not p.exists():
                 _note(notes, f"{p}: broken symbolic link or symlink loop; skipped", stacklevel=4)
-            elif p in dirs and not layout.holds(p):
-                _note(
-                    notes,
-                    f"{p}: no result files ({layout.pattern}); not a tracker, skipped",
-                    stacklevel=4,
-                )
-                dirs.remove(p)
-        if not dirs:
+            elif p in dirs and (p, p.name) not in found:
+                runs = _run_folders(p, layout) if layout.nested else []
+                runs = [q for q in runs if q.resolve() not in seen]
+                found += [(q, f"{p.name}/{q.name}") for q in runs]
+                if not runs:
+                    _note(
+                        notes,
+                        f"{p}: no result files ({layout.pattern}); not a tracker, skipped",
+                        stacklevel=4,
+                    )
+        found.sort(key=lambda t: t[1])
+        if not found:
             raise ResultFormatError(
                 f"{results_dir}: no tracker folder holds result files ({layout.pattern})"
             )
+        return found
     if not dirs:
         raise ResultFormatError(f"{results_dir}: no tracker folders (expected <Tracker>/<Seq>.txt)")
     return [(p, p.name) for p in dirs]
+
+
+def _run_folders(folder: Path, layout: ResultLayout) -> list[Path]:
+    """The sub-folders of ``folder`` that hold results (pytracking's ``<param>_<run>``)."""
+    try:
+        subs = sorted(q for q in folder.iterdir() if not q.name.startswith(".") and q.is_dir())
+    except OSError:  # unreadable: no runs we can score
+        return []
+    return [q for q in subs if layout.holds(q)]
 
 
 def _note_missing(res: ScoredSet, name: str, n_sequences: int) -> None:
@@ -179,12 +200,15 @@ def _not_scored(res: ScoredSet, tracker: str, seq_name: str, why: str) -> None:
     _note(res.warnings, f"{why}; sequence not scored", stacklevel=4)
 
 
-def _fps(res: ScoredSet, tracker: str, seq_name: str, times: Path | None) -> None:
-    """Record the speed from a times file; a bad one costs the speed, not the scores."""
+def _fps(
+    res: ScoredSet, tracker: str, seq_name: str, times: Path | None, column: int | None = None
+) -> None:
+    """Record the speed from a times file (``column``: see :func:`read_times`); a bad one costs
+    the speed, not the scores."""
     if times is None:
         return
     try:
-        fps = fps_from_times(read_times(times))
+        fps = fps_from_times(read_times(times, column))
     except ResultFormatError as exc:
         _note(res.warnings, f"{exc}; no speed for this sequence", stacklevel=4)
         return
@@ -212,10 +236,11 @@ def score_otb_results(
         names: list[str] = []
         for seq in sequences:
             try:
-                path = find_result_file(tdir, seq.name)
-                if path is None:
+                files = find_one_pass_result(tdir, seq.name)
+                if files is None:
                     res.missing.setdefault(name, []).append(seq.name)
                     continue
+                path = files.boxes
                 boxes = read_otb_result(path)
             except ResultFormatError as exc:
                 _not_scored(res, name, seq.name, str(exc))
@@ -242,11 +267,11 @@ def score_otb_results(
             gts.append(gt)
             names.append(seq.name)
             try:
-                times = find_result_file(tdir / "times", seq.name, suffix="_time.txt")
+                times = files.times()
             except ResultFormatError as exc:
                 _note(notes, f"{exc}; no speed for this sequence")
                 times = None
-            _fps(res, name, seq.name, times)
+            _fps(res, name, seq.name, times, files.time_column)
         _note_missing(res, name, len(sequences))
         if names:
             seqs = [by_name[q] for q in names]

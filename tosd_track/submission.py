@@ -11,8 +11,9 @@ takes (``server`` below):
   ``pack_trackingnet_results.py`` writes them).
 
 Boxes are ``x,y,w,h`` in pixels, 0-based, comma-separated, one line per frame, the first line
-the given first-frame box. :func:`pack` writes an archive from a tracker's result folder as
-``bench`` writes it (``<seq>.txt``, ``times/<seq>_time.txt``); :func:`check_archive` validates
+the given first-frame box. :func:`pack` writes an archive from a tracker's result folder in
+any layout ``score`` reads (``bench``'s ``<seq>.txt`` and ``times/<seq>_time.txt``, pytracking's,
+GOT-10k's ``<seq>/<seq>_001.txt``: :mod:`tosd_track.results.otb`); :func:`check_archive` validates
 an archive against the dataset's sequence list, one line per problem. The sequence list, frame
 counts and first boxes come from :func:`read_test_sequences`, a minimal reader of the two
 layouts kept here so that this module depends on no dataset reader.
@@ -32,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import DatasetError, OutputError, SubmissionError
-from .results.otb import atomic_write_bytes, find_result_file, read_otb_result, read_times
+from .results.otb import atomic_write_bytes, find_one_pass_result, read_otb_result, read_times
 
 __all__ = [
     "SERVERS",
@@ -357,10 +358,13 @@ def _box_text(boxes: NDArray[np.float64], decimals: int) -> str:
 
 
 def _result_names(results: Path) -> list[str]:
-    """Sequence names of a result folder without a dataset: its ``<seq>.txt`` files."""
-    return sorted(
-        p.stem for p in results.iterdir() if p.suffix == ".txt" and not p.name.startswith(".")
-    )
+    """Sequence names of a result folder without a dataset: its ``<seq>.txt`` files (not
+    pytracking's ``<seq>_time.txt`` beside them) and GOT-10k's ``<seq>/<seq>_001.txt``."""
+    entries = [p for p in results.iterdir() if not p.name.startswith(".")]
+    stems = {p.stem for p in entries if p.suffix == ".txt" and p.is_file()}
+    stems -= {s for s in stems if s.endswith("_time") and s[: -len("_time")] in stems}
+    stems |= {p.name for p in entries if p.is_dir() and (p / f"{p.name}_001.txt").is_file()}
+    return sorted(stems)
 
 
 @dataclass(frozen=True)
@@ -381,14 +385,17 @@ def _read_results(
     entries: list[_Entry] = []
     problems: list[str] = []
     for name in names:
-        try:
-            path = find_result_file(results, name)
-            if path is None:
-                problems.append(f"{results}: no result {name}.txt (sequence {name})")
+        try:  # the readers of `score`: any of the one-pass layouts (results.otb)
+            files = find_one_pass_result(results, name)
+            if files is None:
+                problems.append(
+                    f"{results}: no result {name}.txt or {name}/{name}_001.txt (sequence {name})"
+                )
                 continue
+            path = files.boxes
             boxes = read_otb_result(path)
-            times_path = find_result_file(results / "times", name, suffix="_time.txt")
-            times = None if times_path is None else read_times(times_path)
+            times_path = files.times()
+            times = None if times_path is None else read_times(times_path, files.time_column)
         except (ValueError, OSError) as exc:  # a malformed or unreadable result file
             problems.append(str(exc))
             continue

@@ -1,7 +1,14 @@
-"""One-pass results: ``<Tracker>/<Seq>.txt``, one ``x,y,w,h`` per line (pysot and got10k).
+"""One-pass results: one ``x,y,w,h`` per line, in the field's three layouts.
 
-got10k also writes per-frame times in ``<Tracker>/times/<Seq>_time.txt``; we write and read them
-there too.
+* ``<Tracker>/<Seq>.txt`` (pysot, got10k's ``ExperimentOTB``, ours), per-frame times in
+  ``<Tracker>/times/<Seq>_time.txt`` (got10k), where we write them too;
+* pytracking's ``<tracker>/<param>_<run>/<Seq>.txt`` (``evaluation/running.py``): the sequence
+  names of some datasets carry a prefix (``uav_bike1``, ``nfs_Gymnastics``, ``tpl_Skating2``:
+  :data:`PYTRACKING_PREFIXES`), the times lie beside the boxes in ``<Seq>_time.txt``;
+* the GOT-10k toolkit's ``<Tracker>/<Seq>/<Seq>_001.txt`` (``ExperimentGOT10k``, repetitions
+  ``_002``...), times ``<Seq>/<Seq>_time.txt`` with one comma-separated column per repetition.
+
+:func:`find_one_pass_result` finds a sequence's files in any of them.
 """
 
 from __future__ import annotations
@@ -9,7 +16,9 @@ from __future__ import annotations
 import os
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -19,6 +28,9 @@ from ..datasets.textio import parse_number_table, read_lines
 from ..errors import ResultFormatError
 
 __all__ = [
+    "PYTRACKING_PREFIXES",
+    "OnePassFiles",
+    "find_one_pass_result",
     "find_result_file",
     "find_result_folder",
     "holds_otb_results",
@@ -100,6 +112,67 @@ def find_result_folder(folder: Path, seq_name: str) -> Path | None:
     return _one(_matching(Path(folder), seq_name, "", want_dir=True), seq_name)
 
 
+#: the dataset prefixes pytracking's sequence names carry (``uavdataset.py``: ``uav_bike1``,
+#: ``nfsdataset.py``: ``nfs_Gymnastics``, ``tpldataset.py``: ``tpl_Skating2``)
+PYTRACKING_PREFIXES = ("uav_", "nfs_", "tpl_")
+
+
+@dataclass(frozen=True)
+class OnePassFiles:
+    """Where one sequence's one-pass result lies.
+
+    Attributes:
+        boxes: the boxes file (``x,y,w,h`` per line, pixels).
+        layout: ``otb`` (``<Tracker>/<Seq>.txt``), ``pytracking`` (a prefixed name,
+            ``<Tracker>/uav_<Seq>.txt``) or ``got10k`` (``<Tracker>/<Seq>/<Seq>_001.txt``).
+        time_column: the column of the times file that belongs to ``boxes`` (GOT-10k: one
+            per repetition), or None where each line holds one time.
+    """
+
+    boxes: Path
+    layout: Literal["otb", "pytracking", "got10k"]
+    time_column: int | None = None
+
+    def times(self) -> Path | None:
+        """The per-frame times file (seconds) of the boxes, or None; two that both match are a
+        :class:`ResultFormatError` (a caller may keep the boxes and drop the speed)."""
+        folder = self.boxes.parent
+        if self.layout == "got10k":
+            stem = self.boxes.name[: -len("_001.txt")]
+            return find_result_file(folder, stem, suffix="_time.txt")
+        stem = self.boxes.stem
+        found = find_result_file(folder / "times", stem, suffix="_time.txt")
+        return found if found is not None else find_result_file(folder, stem, suffix="_time.txt")
+
+
+def find_one_pass_result(tracker_dir: str | Path, seq_name: str) -> OnePassFiles | None:
+    """The result of ``seq_name`` in ``tracker_dir`` in any of the three layouts (names matched
+    as :func:`find_result_file` matches them); None if there is none.
+
+    Results of one sequence in two layouts (``Crossing.txt`` and ``Crossing/Crossing_001.txt``,
+    or ``bike1.txt`` and ``uav_bike1.txt``) are a :class:`ResultFormatError` naming both. Of
+    GOT-10k's repetitions the first is the result, as the toolkit's ``show`` takes it.
+    """
+    folder = Path(tracker_dir)
+    found: list[OnePassFiles] = []
+    plain = find_result_file(folder, seq_name)
+    if plain is not None:
+        found.append(OnePassFiles(plain, "otb"))
+    for prefix in PYTRACKING_PREFIXES:
+        path = find_result_file(folder, prefix + seq_name)
+        if path is not None:
+            found.append(OnePassFiles(path, "pytracking"))
+    sub = find_result_folder(folder, seq_name)
+    if sub is not None:
+        record = find_result_file(sub, seq_name, suffix="_001.txt")
+        if record is not None:
+            found.append(OnePassFiles(record, "got10k", 0))
+    if len(found) > 1:
+        names = " and ".join(str(f.boxes) for f in found)
+        raise ResultFormatError(f"{names} both hold results for sequence {seq_name!r}: keep one")
+    return found[0] if found else None
+
+
 def read_otb_result(path: str | Path) -> NDArray[np.float64]:
     """Boxes ``(N, 4)`` of a one-pass result file (comma, tab or space separated)."""
     path = Path(path)
@@ -109,15 +182,25 @@ def read_otb_result(path: str | Path) -> NDArray[np.float64]:
     return boxes
 
 
-def read_times(path: str | Path) -> NDArray[np.float64] | None:
+def read_times(path: str | Path, column: int | None = None) -> NDArray[np.float64] | None:
     """Per-frame times in seconds (got10k ``_time.txt``, VOT ``_time.value``), or None if there is
-    no such file. Blank lines (the VOT toolkit's frames without a time) read as NaN."""
+    no such file. Blank lines (the VOT toolkit's frames without a time) read as NaN.
+
+    ``column``: the comma-separated column to read (the GOT-10k toolkit writes one per
+    repetition); None: one time per line."""
     path = Path(path)
     if not path.is_file():
         return None
     values = []
     for lineno, line in enumerate(read_lines(path, ResultFormatError), start=1):
         text = line.strip()
+        if text and column is not None:
+            cells = text.split(",")
+            if column >= len(cells):
+                raise ResultFormatError(
+                    f"{path}:{lineno}: {len(cells)} comma-separated times, no column {column + 1}"
+                )
+            text = cells[column].strip()
         try:
             values.append(float(text) if text else np.nan)
         except ValueError:
@@ -172,11 +255,12 @@ def otb_result_text(boxes: ArrayLike) -> str:
 
 
 def holds_otb_results(folder: Path) -> bool:
-    """Whether ``folder`` holds a one-pass result file (``<Seq>.txt``, not hidden)."""
+    """Whether ``folder`` holds a one-pass result file, not hidden: ``<Seq>.txt`` or the GOT-10k
+    toolkit's ``<Seq>/<Seq>_001.txt``."""
     try:
-        return any(
-            p.suffix == ".txt" and not p.name.startswith(".") and p.is_file()
-            for p in folder.iterdir()
-        )
+        entries = [p for p in folder.iterdir() if not p.name.startswith(".")]
+        if any(p.suffix == ".txt" and p.is_file() for p in entries):
+            return True
+        return any(p.is_dir() and (p / f"{p.name}_001.txt").is_file() for p in entries)
     except OSError:  # unreadable: it has no result we can score
         return False
