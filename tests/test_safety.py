@@ -194,19 +194,28 @@ def _frames_folder(folder: Path, n: int) -> Path:
     return folder
 
 
-def test_failed_track_keeps_the_previous_outputs(tmp_path: Path) -> None:
+def test_bad_frame_mid_run_replaces_the_outputs_together(tmp_path: Path) -> None:
+    """Issue 16 asked that a bad frame never leave a new MP4 beside old boxes; issue 28 that it
+    end the run with complete outputs for the frames before it: all three are replaced
+    together, for those frames, and no partial file is left."""
     folder = _frames_folder(tmp_path / "clip", 12)
     out = tmp_path / "o"
     good = cli("track", str(folder), "--box", "10,20,16,16", "--out", str(out))
     assert good.returncode == 0, good.stderr
-    before = {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
-    assert set(before) == {"clip.csv", "clip.txt", "clip.mp4"}
+    before = {p.name for p in out.iterdir() if not p.name.startswith(".")}
+    assert before == {"clip.csv", "clip.txt", "clip.mp4"}
     (folder / "0005.png").write_bytes(b"")  # a 0-byte image mid-way
     _one_line_error(
-        cli("track", str(folder), "--box", "10,20,16,16", "--out", str(out)), "0005.png"
+        cli("track", str(folder), "--box", "10,20,16,16", "--out", str(out)),
+        f"{folder / '0005.png'}: cannot decode image; the outputs in {out} hold the 5 frames",
     )
-    after = {p.name: p.read_bytes() for p in out.iterdir() if not p.name.startswith(".")}
-    assert after == before  # nothing lost, no partial file left
+    assert {p.name for p in out.iterdir() if not p.name.startswith(".")} == before
+    assert len((out / "clip.csv").read_text().splitlines()) == 1 + 5
+    assert len((out / "clip.txt").read_text().splitlines()) == 5
+    cap = cv2.VideoCapture(str(out / "clip.mp4"))
+    assert int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
+    cap.release()
+    assert not list(out.glob(".*partial*"))
 
 
 def test_refused_track_writes_nothing(tmp_path: Path) -> None:

@@ -258,6 +258,7 @@ def _track(args: argparse.Namespace) -> int:
         video=not args.no_video,
         progress=not args.quiet,
         max_frames=args.max_frames,
+        force=args.force,
     )
     print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
     if res.sr is not None and res.pr is not None:
@@ -266,12 +267,17 @@ def _track(args: argparse.Namespace) -> int:
     if res.video:
         print(f"video: {res.video}")
     if res.interrupted:
+        import signal
+
+        signum = res.stop_signal or signal.SIGINT
         print(
-            f"tosd-track: interrupted; the outputs hold the {res.frames} frames tracked",
+            f"tosd-track: interrupted ({signal.Signals(signum).name}); the outputs hold the "
+            f"{res.frames} frames tracked",
             file=sys.stderr,
         )
-        # Ctrl-C is how a live source ends; a file's outputs cover only part of it
-        return 0 if res.live else 130
+        # Ctrl-C is how a live source ends; a file's outputs cover only part of it (128 + the
+        # signal's number: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)
+        return 0 if res.live else 128 + int(signum)
     return 0
 
 
@@ -325,11 +331,19 @@ def _add_track(sub: Subparsers) -> None:
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
     tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
+    tr.add_argument(
+        "--force",
+        action="store_true",
+        help="replace files at the output paths (NAME.csv, .txt, .mp4) that tosd-track did not "
+        "write; never an input",
+    )
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_track)
     tr.epilog = (
-        "Ctrl-C ends the run after the current frame and writes the outputs for the frames "
-        "tracked (exit 0 for a camera or a stream, 130 otherwise); a second Ctrl-C aborts."
+        "Ctrl-C, SIGTERM or SIGHUP ends the run after the current frame and writes the outputs "
+        "for the frames tracked (exit 0 for a camera or a stream, 128 + the signal otherwise: "
+        "130, 143, 129); a second one aborts. A frame that cannot be read ends the run the same "
+        "way (exit 2, the frame's file named)."
     )
 
 

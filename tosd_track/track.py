@@ -7,7 +7,13 @@ replace earlier outputs, as at the end of the input). A live source (camera, str
 other end than Ctrl-C or ``max_frames``, so there it is a normal end (the command exits 0); for
 a file, a folder or a sequence the outputs cover only part of the input (the command exits
 130). A second Ctrl-C aborts at once: nothing is written and earlier outputs stay, as on any
-error.
+error. SIGTERM and SIGHUP (a ``kill``, a closed terminal) end a run the same way (the command
+then exits 143 or 129 for a file).
+
+A frame that cannot be read, or whose size differs from the first one's, ends the run the same
+way too: the outputs hold the frames before it, and the error (exit status 2) names the frame's
+file. The outputs never replace an input, nor a file tosd-track did not write (unless
+``force``; see :mod:`tosd_track.outputs`).
 """
 
 from __future__ import annotations
@@ -30,11 +36,11 @@ from numpy.typing import NDArray
 from .annotate import VideoWriter, draw_result
 from .config import TrackerConfig
 from .datasets import load_otb_sequence, load_vot_sequence, open_frames
-from .datasets.frames import is_live, source_name
+from .datasets.frames import FolderSource, file_url_path, is_live, source_name
 from .errors import BoxError, ConfigError, FrameError
 from .metrics.ope import score_sequence
 from .metrics.overlap import box_iou
-from .outputs import StagedFiles, output_folder
+from .outputs import OutputManifest, StagedFiles, output_folder, refuse_inputs
 from .progress import Progress
 from .results.otb import otb_result_text
 from .runner import OnePassSchedule, Step, init_box_at, run_frames
@@ -55,8 +61,16 @@ def parse_box(text: str) -> Box:
         raise BoxError(f"--box {text!r}: expected four numbers x,y,w,h") from None
     if len(values) != 4:
         raise BoxError(f"--box {text!r}: expected four numbers x,y,w,h, got {len(values)}")
-    if not all(math.isfinite(v) for v in values) or values[2] <= 0 or values[3] <= 0:
-        raise BoxError(f"--box {text!r}: width and height must be positive finite numbers")
+    bad = [n for n, v in zip("xy", values[:2], strict=True) if not math.isfinite(v)]
+    if bad:
+        got = ", ".join(f"{v:g}" for v in values[:2] if not math.isfinite(v))
+        raise BoxError(f"--box {text!r}: {' and '.join(bad)} must be finite, got {got}")
+    bad = [n for n, v in zip(("width", "height"), values[2:], strict=True) if not v > 0]
+    bad += [n for n, v in zip(("width", "height"), values[2:], strict=True) if v == math.inf]
+    if bad:
+        raise BoxError(
+            f"--box {text!r}: {' and '.join(dict.fromkeys(bad))} must be positive and finite"
+        )
     return values
 
 
@@ -68,7 +82,8 @@ class TrackOutput:
     ``sr`` (success AUC) and ``pr`` (precision at 20 px) are scored against the ground truth of
     a sequence folder (None without one); ``interrupted``: Ctrl-C ended the run; ``live``: the
     source was a camera or a stream; ``codec``: the video's (``h264``, or ``mp4v`` without
-    PyAV's H.264 encoder).
+    PyAV's H.264 encoder); ``stop_signal``: the signal that ended an interrupted run
+    (``signal.SIGINT``, ``SIGTERM`` or ``SIGHUP``).
     """
 
     csv: Path
@@ -82,6 +97,7 @@ class TrackOutput:
     interrupted: bool = False
     live: bool = False
     codec: str | None = None
+    stop_signal: int | None = None
 
 
 @dataclass
@@ -93,6 +109,23 @@ class _Input:
     total: int | None
     gt: NDArray[np.float64] | None = None  # (N, 4) ground-truth boxes of a sequence folder
     close: Callable[[], None] | None = None
+    files: Callable[[], Iterable[Path]] = tuple  # the input's files (outputs never replace them)
+    label: Callable[[int], str] = str  # frame i as a message names it (its file)
+    what: str = ""  # the source as messages name it
+
+
+def _folder_files(folder: Path, frames: Iterable[str | Path]) -> Iterator[Path]:
+    """The files directly in ``folder`` (annotations) and every frame file."""
+    with contextlib.suppress(OSError):
+        yield from (p for p in folder.iterdir() if p.is_file())
+    yield from (Path(f) for f in frames)
+
+
+def _video_path(source: str | Path) -> Path | None:
+    """The local file of a video path or a ``file://`` URL."""
+    if isinstance(source, str) and "://" in source:
+        return file_url_path(source)
+    return Path(source)
 
 
 def _source(source: str | Path | int) -> _Input:
@@ -108,16 +141,48 @@ def _source(source: str | Path | int) -> _Input:
         if seq is not None:
             # a VOT polygon: the bounding rectangle, as the VOT toolkit gives a rectangle tracker
             first = init_box_at(seq, 0)
-            return _Input(seq.iter_frames(), first, 30.0, seq.name, len(seq), seq.boxes)
+            frames = seq.frames
+            return _Input(
+                seq.iter_frames(),
+                first,
+                30.0,
+                seq.name,
+                len(seq),
+                seq.boxes,
+                files=lambda: _folder_files(path, frames),
+                label=lambda i: str(frames[i]),
+            )
     src = open_frames(source)
-    return _Input(src, None, src.fps, source_name(source), src.total, close=src.close)
+    inp = _Input(src, None, src.fps, source_name(source), src.total, close=src.close)
+    if isinstance(src, FolderSource):
+        folder, files = src.path, src.files
+        inp.files = lambda: _folder_files(folder, files)
+        inp.label = lambda i: str(files[i])
+    else:
+        video = None if isinstance(source, int) or is_live(source) else _video_path(source)
+        inp.files = lambda: () if video is None else (video,)
+        inp.label = lambda i: f"{src.label}: frame {i}"
+    return inp
+
+
+#: the signals that end a run with complete outputs (SIGHUP: where the platform has it)
+STOP_SIGNALS: tuple[signal.Signals, ...] = tuple(
+    getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)
+)
+
+
+class _Stop(threading.Event):
+    """Set by the first stop signal; ``signum`` is that signal."""
+
+    signum: int | None = None
 
 
 @contextlib.contextmanager
-def _sigint_stops() -> Iterator[threading.Event]:
-    """While the block runs, a first Ctrl-C sets the event (the loop ends after its frame), a
-    second one raises KeyboardInterrupt. Only in the main thread (signals are delivered there)."""
-    stop = threading.Event()
+def _signals_stop() -> Iterator[_Stop]:
+    """While the block runs, a first SIGINT (Ctrl-C), SIGTERM or SIGHUP sets the event (the loop
+    ends after its frame), a second one raises KeyboardInterrupt. Only in the main thread
+    (signals are delivered there)."""
+    stop = _Stop()
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
@@ -125,13 +190,16 @@ def _sigint_stops() -> Iterator[threading.Event]:
     def handler(signum: int, frame: FrameType | None) -> None:
         if stop.is_set():
             raise KeyboardInterrupt
+        stop.signum = signum
         stop.set()
 
-    old = signal.signal(signal.SIGINT, handler)
+    old = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
     try:
         yield stop
     finally:
-        signal.signal(signal.SIGINT, old if old is not None else signal.default_int_handler)
+        for s, h in old.items():
+            default = signal.default_int_handler if s == signal.SIGINT else signal.SIG_DFL
+            signal.signal(s, h if h is not None else default)
 
 
 def _valid(gt: NDArray[np.float64]) -> bool:
@@ -146,6 +214,7 @@ def track(
     video: bool = True,
     progress: bool = True,
     max_frames: int | None = None,
+    force: bool = False,
 ) -> TrackOutput:
     """Track the object in ``box`` (default: a sequence folder's first ground-truth box).
 
@@ -156,7 +225,10 @@ def track(
 
     Writes ``<out>/<name>.csv`` (frame, x, y, w, h, score, lost, iou; frames 0-based; ``iou``
     with the ground truth of a sequence folder, empty where there is none), the OTB result
-    ``<out>/<name>.txt`` and, with ``video``, ``<out>/<name>.mp4`` (H.264).
+    ``<out>/<name>.txt`` and, with ``video``, ``<out>/<name>.mp4`` (H.264). An existing file
+    at one of these paths that tosd-track did not write is refused unless ``force``; an input
+    is never replaced. A frame that cannot be read mid-way raises :class:`FrameError` after the
+    outputs for the frames before it are written.
     """
     live = is_live(source)
     if live and box is None:
@@ -165,8 +237,9 @@ def track(
     if max_frames is not None and max_frames < 1:
         raise ConfigError(f"--max-frames {max_frames}: must be at least 1")
     inp = _source(source)
+    inp.what = str(source)
     try:
-        return _track(inp, source, box, config, out, video, progress, max_frames, live)
+        return _track(inp, source, box, config, out, video, progress, max_frames, live, force)
     finally:
         if inp.close is not None:
             inp.close()
@@ -180,6 +253,8 @@ class _Tally:
     lost: int = 0
     spent: float = 0.0  # tracking seconds
     interrupted: bool = False
+    error: FrameError | None = None  # the unreadable or resized frame that ended the run
+    codec: str | None = None  # the video's
 
 
 def _record(
@@ -191,10 +266,18 @@ def _record(
     bar: Progress,
     stop: threading.Event,
 ) -> _Tally:
-    """Write a CSV row (and a video frame) per step, until the frames end or ``stop`` is set."""
+    """Write a CSV row (and a video frame) per step, until the frames end, ``stop`` is set or a
+    frame cannot be tracked (:class:`FrameError`, kept in the tally)."""
     tally = _Tally()
     rows.writerow(["frame", "x", "y", "w", "h", "score", "lost", "iou"])
-    for step in steps:
+    while True:
+        try:
+            step = next(steps)
+        except StopIteration:
+            break
+        except FrameError as exc:
+            tally.error = exc
+            break
         i, frame, res = step.index, step.frame, step.result
         tally.spent += step.seconds
         b, score, is_lost = (first, 1.0, False) if res is None else (res.box, res.score, res.lost)
@@ -223,45 +306,31 @@ def _track(
     progress: bool,
     max_frames: int | None,
     live: bool,
+    force: bool,
 ) -> TrackOutput:
     if box is None:
         if inp.box is None:
             raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
         box = inp.box
     name, gt = inp.name, inp.gt
-    total = inp.total if max_frames is None else min(inp.total or max_frames, max_frames)
     tracker = Tracker(config)
     # the outputs replace any earlier ones only once all of them are complete
-    with (
-        _sigint_stops() as stop,
-        output_folder(out) as folder,
-        StagedFiles() as staged,
-    ):
+    with _signals_stop() as stop, output_folder(out) as folder:
         csv_path, otb_path = folder / f"{name}.csv", folder / f"{name}.txt"
         video_path = folder / f"{name}.mp4"
-        writer = VideoWriter(staged.path(video_path), inp.fps) if video else None
-        frames = iter(inp.frames)
-        steps = run_frames(tracker, islice(frames, max_frames), OnePassSchedule(box))
-        try:
-            with (
-                staged.path(csv_path).open("w", newline="") as f,
-                Progress(total, f"tracking {name}", enabled=None if progress else False) as bar,
-            ):
-                tally = _record(steps, box, gt, csv.writer(f), writer, bar, stop)
-        finally:
-            for it in (steps, frames):  # the decoder stops (a camera is released) at once
-                close = getattr(it, "close", None)
-                if callable(close):
-                    close()
-            if writer is not None:
-                writer.close()
-        if not tally.boxes:
-            if stop.is_set():
-                raise KeyboardInterrupt
-            raise FrameError(f"{source}: no frames to track")
-        staged.path(otb_path).write_text(otb_result_text(tally.boxes))
+        finals = [csv_path, otb_path, *([video_path] if video else [])]
+        refuse_inputs(finals, inp.files())
+        manifest = OutputManifest(folder)
+        manifest.refuse_foreign(finals, force)
+        tally = _run(inp, tracker, box, gt, finals, manifest, video, progress, max_frames, stop)
     boxes, lost, spent, interrupted = tally.boxes, tally.lost, tally.spent, tally.interrupted
-    codec = writer.codec if writer is not None else None
+    if tally.error is not None:
+        n = len(boxes)
+        raise FrameError(
+            f"{_frame_message(inp, n, tally.error)}; the outputs in {folder} hold the {n} frames "
+            "before it"
+        )
+    codec = tally.codec
     sr = pr = None
     if gt is not None:
         scored = score_sequence(np.array(boxes), gt[: len(boxes)])
@@ -278,4 +347,54 @@ def _track(
         interrupted,
         live,
         codec,
+        stop.signum if interrupted else None,
     )
+
+
+def _frame_message(inp: _Input, index: int, exc: FrameError) -> str:
+    """``exc``'s message, led by frame ``index``'s file where it does not name it already."""
+    msg, where = str(exc), inp.label(index)
+    return msg if msg.startswith(where) else f"{where}: {msg}"
+
+
+def _run(
+    inp: _Input,
+    tracker: Tracker,
+    box: Box,
+    gt: NDArray[np.float64] | None,
+    finals: list[Path],
+    manifest: OutputManifest,
+    video: bool,
+    progress: bool,
+    max_frames: int | None,
+    stop: _Stop,
+) -> _Tally:
+    """Track into staged files that replace ``finals`` (CSV, OTB text, video) once complete."""
+    csv_path, otb_path = finals[:2]
+    total = inp.total if max_frames is None else min(inp.total or max_frames, max_frames)
+    with StagedFiles(manifest, inp.name) as staged:
+        writer = VideoWriter(staged.path(finals[2]), inp.fps) if video else None
+        frames = iter(inp.frames)
+        steps = run_frames(tracker, islice(frames, max_frames), OnePassSchedule(box))
+        try:
+            with (
+                staged.path(csv_path).open("w", newline="") as f,
+                Progress(total, f"tracking {inp.name}", enabled=None if progress else False) as bar,
+            ):
+                tally = _record(steps, box, gt, csv.writer(f), writer, bar, stop)
+        finally:
+            for it in (steps, frames):  # the decoder stops (a camera is released) at once
+                close = getattr(it, "close", None)
+                if callable(close):
+                    close()
+            if writer is not None:
+                writer.close()
+        if not tally.boxes:
+            if tally.error is not None:
+                raise FrameError(_frame_message(inp, 0, tally.error))
+            if stop.is_set():
+                raise KeyboardInterrupt
+            raise FrameError(f"{inp.what}: no frames to track")
+        staged.path(otb_path).write_text(otb_result_text(tally.boxes))
+    tally.codec = writer.codec if writer is not None else None
+    return tally

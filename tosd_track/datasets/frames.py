@@ -13,6 +13,9 @@ Frames are decoded one at a time, so memory stays bounded whatever the length of
 
 A camera and a network stream are *live*: they are read once, their length is unknown, and
 there is no first ground-truth box (``tosd-track track`` needs ``--box``).
+
+A video that ends before the frame count its container claims (a truncated file, locally or
+over HTTP) is read to where it ends, with a warning naming both counts.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import math
 import re
+import warnings
 from collections.abc import Iterator
 from pathlib import Path, PurePosixPath
 from urllib.parse import unquote, urlsplit
@@ -31,12 +35,26 @@ from numpy.typing import NDArray
 from ..errors import FrameError
 from .sequence import IMAGE_SUFFIXES, read_image
 
-__all__ = ["STREAM_SCHEMES", "FolderSource", "VideoSource", "is_live", "open_frames", "source_name"]
+__all__ = [
+    "STREAM_SCHEMES",
+    "FolderSource",
+    "VideoSource",
+    "file_url_path",
+    "is_live",
+    "open_frames",
+    "source_name",
+]
 
 #: URL schemes passed to OpenCV's FFmpeg back end as they are (``file`` is not live).
 STREAM_SCHEMES = ("http", "https", "rtsp", "rtsps", "rtmp", "udp", "tcp", "file")
 _URL = re.compile(r"^([A-Za-z][A-Za-z0-9+.-]*)://")
 _TIMEOUT_MS = 10_000  # to open a stream, and to wait for each of its frames
+#: containers that keep their index (``moov``) at the end unless written with ``+faststart``
+_INDEXED = (".mp4", ".m4v", ".mov", ".3gp")
+_INDEX_HINT = (
+    " (an MP4 over HTTP needs its index at the start, e.g. `ffmpeg -i IN -c copy -movflags "
+    "+faststart OUT`, or a server that answers range requests)"
+)
 
 
 def _scheme(source: str) -> str | None:
@@ -76,6 +94,14 @@ def source_name(source: str | Path | int) -> str:
     return name or "stream"
 
 
+def file_url_path(source: str) -> Path | None:
+    """The local path of a ``file://`` URL (None for any other URL)."""
+    parts = urlsplit(source)
+    if parts.scheme.lower() != "file" or parts.netloc not in ("", "localhost"):
+        return None
+    return Path(unquote(parts.path))
+
+
 @contextlib.contextmanager
 def _quiet_opencv() -> Iterator[None]:
     # OpenCV's camera and stream back ends log their own complaints beside our one-line error
@@ -95,6 +121,8 @@ class VideoSource:
         live: a camera or a network stream: read once (the capture opened here is kept for it),
             length unknown.
         total: the number of frames where the container says (files), else None.
+        claimed: the number of frames the container claims, streams included (None where it
+            does not say); fewer decoded frames give a warning.
         size: ``(width, height)`` of the first frame.
         fps: the source's frame rate (30 where it does not say).
     """
@@ -108,6 +136,9 @@ class VideoSource:
             self.label = f"camera {cam}"
         elif isinstance(source, str) and _scheme(source):
             self.label = source  # verbatim: Path() would fold the '//' of a URL
+            local = file_url_path(source)
+            if local is not None and not local.is_file():
+                raise FrameError(f"{self.label}: video file not found")
         else:
             assert not isinstance(source, int)
             self.path = Path(source)
@@ -121,13 +152,16 @@ class VideoSource:
             cap.release()
             if not ok and cam is not None:
                 raise FrameError(f"{self.label}: cannot open the camera")
+            hint = _INDEX_HINT if self._over_http() else ""
             if not ok and self.live:
-                raise FrameError(f"{self.label}: cannot open the stream")
-            raise FrameError(f"{self.label}: cannot decode video")
+                raise FrameError(f"{self.label}: cannot open the stream{hint}")
+            raise FrameError(f"{self.label}: cannot decode video{hint}")
         self.size = (int(frame.shape[1]), int(frame.shape[0]))
         fps = float(cap.get(cv2.CAP_PROP_FPS))
         self.fps = fps if math.isfinite(fps) and 0 < fps <= 1000 else 30.0
-        n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        count = float(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+        n = int(count) if math.isfinite(count) and 0 < count < 1 << 40 else 0
+        self.claimed = n or None
         self.total = n if n > 0 and not self.live else None
         if self.live:
             self._held = (cap, np.asarray(frame, dtype=np.uint8))
@@ -149,9 +183,17 @@ class VideoSource:
                 return cv2.VideoCapture(self.source, cv2.CAP_FFMPEG, params)
             return cv2.VideoCapture(str(self.path))
 
+    def _over_http(self) -> bool:
+        """An HTTP(S) URL of a container that may keep its index at its end."""
+        if not isinstance(self.source, str) or _scheme(self.source) not in ("http", "https"):
+            return False
+        return PurePosixPath(urlsplit(self.source).path).suffix.lower() in _INDEXED
+
     def __iter__(self) -> Iterator[NDArray[np.uint8]]:
+        n = 0
         if self._held is not None:
             (cap, first), self._held = self._held, None
+            n += 1
             yield first
         elif self.live:
             raise FrameError(f"{self.label}: a live source can be read only once")
@@ -161,10 +203,17 @@ class VideoSource:
             while True:
                 ok, frame = cap.read()
                 if not ok:
-                    return
+                    break
+                n += 1
                 yield np.asarray(frame, dtype=np.uint8)
         finally:
             cap.release()
+        if self.claimed is not None and n < self.claimed:
+            warnings.warn(
+                f"{self.label}: only {n} of the {self.claimed} frames its container claims could "
+                "be decoded (a truncated or damaged file?); tracked those",
+                stacklevel=2,
+            )
 
     def close(self) -> None:
         """Release a live source's capture if it was never read."""
