@@ -120,8 +120,17 @@ class BenchConfig:
         protocol_for(self.kind)  # a known kind
         if not self.trackers:
             raise ConfigError("no trackers to run")
+        folders: dict[str, str] = {}  # results folder -> the tracker that writes it
         for t in self.trackers:
             validate_tracker_name(t)
+            other = folders.setdefault(tracker_folder(t), t)
+            if other == t and self.trackers.count(t) > 1:
+                raise ConfigError(f"trackers: {t!r} is given twice; give each tracker once")
+            if other != t:
+                raise ConfigError(
+                    f"trackers: {other!r} and {t!r} would write into one results folder "
+                    f"{tracker_folder(t)!r}; give each tracker once"
+                )
         for key in ("workers", "repetitions", "skip"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"{key} must be >= 1, got {getattr(self, key)!r}")
