@@ -16,6 +16,7 @@ warning.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable, Mapping
 from collections.abc import Sequence as Seq
@@ -143,6 +144,9 @@ def tracker_dirs(
         for p in entries:
             if p.is_symlink() and not p.exists():
                 _note(notes, f"{p}: broken symbolic link or symlink loop; skipped", stacklevel=4)
+            elif p in dirs and (why := _unreadable(p)) is not None:
+                _note(notes, f"{p}: cannot read the folder ({why}); skipped", stacklevel=4)
+                dirs.remove(p)
             elif p in dirs and not layout.holds(p):
                 _note(
                     notes,
@@ -157,6 +161,16 @@ def tracker_dirs(
     if not dirs:
         raise ResultFormatError(f"{results_dir}: no tracker folders (expected <Tracker>/<Seq>.txt)")
     return [(p, p.name) for p in dirs]
+
+
+def _unreadable(folder: Path) -> str | None:
+    """Why ``folder`` cannot be listed (``Permission denied``...), or None if it can."""
+    try:
+        with os.scandir(folder) as entries:
+            next(entries, None)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
 
 
 def _note_missing(res: ScoredSet, name: str, n_sequences: int) -> None:
