@@ -32,6 +32,7 @@ from .metrics.conventions import (
 )
 from .outputs import output_folder
 from .protocols import OnePass, protocol_for
+from .report import md_cell
 from .results.otb import atomic_write_text, find_result_file, read_otb_result
 from .scoring import OTB_LAYOUT, tracker_dirs
 
@@ -131,7 +132,7 @@ class ConventionComparison:
             for r in rows:
                 f = r.figures
                 lines.append(
-                    f"| {t} | {r.convention} | {f.sr:.4f} | {f.pr:.4f} | {f.norm_pr:.4f} | "
+                    f"| {md_cell(t)} | {r.convention} | {f.sr:.4f} | {f.pr:.4f} | {f.norm_pr:.4f} | "
                     f"{f.sr50:.4f} | {f.ao:.4f} | {self.sequences[t]} |"
                 )
         lines += [
@@ -148,7 +149,7 @@ class ConventionComparison:
                 parts += [("together", r.together)] if r.together is not None else []
                 for rule, d in parts:
                     lines.append(
-                        f"| {t} | {r.convention} | {rule} | {100 * d.sr:+.3f} | "
+                        f"| {md_cell(t)} | {r.convention} | {rule} | {100 * d.sr:+.3f} | "
                         f"{100 * d.pr:+.3f} | {100 * d.norm_pr:+.3f} |"
                     )
         return "\n".join(lines) + "\n"

@@ -43,6 +43,7 @@ __all__ = [
     "REPORT_SCHEMA",
     "REPORT_VERSION",
     "build_report",
+    "md_cell",
     "ope_table",
     "vot_table",
     "write_report",
@@ -161,6 +162,23 @@ def build_report(
     return report
 
 
+_MD_ESCAPES = {"|": "\\|", "\\": "\\\\", "\n": "\\n", "\r": "\\r", "\t": "\\t"}
+
+
+def md_cell(text: object) -> str:
+    """``text`` fit for one Markdown table cell on one line: ``|`` and ``\\`` escaped with a
+    backslash, a newline written ``\\n`` and any other control character ``\\xNN``."""
+    out = []
+    for c in str(text):
+        if c in _MD_ESCAPES:
+            out.append(_MD_ESCAPES[c])
+        elif ord(c) < 32 or 127 <= ord(c) < 160:
+            out.append(f"\\x{ord(c):02x}")
+        else:
+            out.append(c)
+    return "".join(out)
+
+
 def _fmt(v: float | None, digits: int = 4) -> str:
     return "–" if v is None else f"{v:.{digits}f}"
 
@@ -174,7 +192,7 @@ def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
     ]
     for name, t in tr.items():
         lines.append(
-            f"| {name} | {t['sr']:.4f} | {t['sr50']:.4f} | {t['pr']:.4f} | {t['norm_pr']:.4f} | "
+            f"| {md_cell(name)} | {t['sr']:.4f} | {t['sr50']:.4f} | {t['pr']:.4f} | {t['norm_pr']:.4f} | "
             f"{_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} |"
         )
     if per_sequence and tr:
@@ -182,7 +200,7 @@ def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
         seqs = sorted({q for t in tr.values() for q in t["sequences"]})
         lines += [
             "",
-            "| sequence | " + " | ".join(f"{n} SR / PR / FPS" for n in names) + " |",
+            "| sequence | " + " | ".join(f"{md_cell(n)} SR / PR / FPS" for n in names) + " |",
             "|---|" + "---|" * len(names),
         ]
         for q in seqs:
@@ -190,12 +208,12 @@ def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
             for n in names:
                 s = tr[n]["sequences"].get(q)
                 cells.append(f"{s['sr']:.3f} / {s['pr']:.3f} / {_fmt(s['fps'], 0)}" if s else "–")
-            lines.append(f"| {q} | " + " | ".join(cells) + " |")
+            lines.append(f"| {md_cell(q)} | " + " | ".join(cells) + " |")
         attrs = sorted({a for t in tr.values() for a in t.get("attributes", {})})
         if attrs:
             lines += [
                 "",
-                "| attribute | " + " | ".join(f"{n} SR / PR" for n in names) + " |",
+                "| attribute | " + " | ".join(f"{md_cell(n)} SR / PR" for n in names) + " |",
                 "|---|" + "---|" * len(names),
             ]
             for a in attrs:
@@ -205,7 +223,7 @@ def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
                     else "–"
                     for n in names
                 ]
-                lines.append(f"| {a} | " + " | ".join(cells) + " |")
+                lines.append(f"| {md_cell(a)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -218,7 +236,7 @@ def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
     ]
     for name, t in tr.items():
         lines.append(
-            f"| {name} | {_fmt(t['eao'])} | {t['accuracy']:.4f} | {_fmt(t['robustness'])} | "
+            f"| {md_cell(name)} | {_fmt(t['eao'])} | {t['accuracy']:.4f} | {_fmt(t['robustness'])} | "
             f"{t['failures']:g} | {_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} | "
             f"{t['convention']} |"
         )
@@ -227,7 +245,7 @@ def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
         seqs = sorted({q for t in tr.values() for q in t["sequences"]})
         lines += [
             "",
-            "| sequence | " + " | ".join(f"{n} A / failures" for n in names) + " |",
+            "| sequence | " + " | ".join(f"{md_cell(n)} A / failures" for n in names) + " |",
             "|---|" + "---|" * len(names),
         ]
         for q in seqs:
@@ -235,7 +253,7 @@ def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
             for n in names:
                 s = tr[n]["sequences"].get(q)
                 cells.append(f"{s['accuracy']:.3f} / {s['failures']:g}" if s else "–")
-            lines.append(f"| {q} | " + " | ".join(cells) + " |")
+            lines.append(f"| {md_cell(q)} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

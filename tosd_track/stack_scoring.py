@@ -402,6 +402,8 @@ def _opt(v: float | None, fmt: str = ".4f") -> str:
 
 
 def _longterm_table(report: dict[str, Any]) -> str:
+    from .report import md_cell
+
     lines = [
         f"VOT stack {report['stack']} on {report['dataset']['name']}",
         "",
@@ -412,11 +414,11 @@ def _longterm_table(report: dict[str, Any]) -> str:
     for name, per_exp in report["trackers"].items():
         for exp, f in per_exp.items():
             lines.append(
-                f"| {name} | {exp} | {f['precision']:.4f} | {f['recall']:.4f} | {f['f']:.4f} |"
+                f"| {md_cell(name)} | {md_cell(exp)} | {f['precision']:.4f} | {f['recall']:.4f} | {f['f']:.4f} |"
             )
             if exp == "redetection":
                 redetection.append(
-                    f"| {name} | {f['redetected']:.2f} | {_opt(f['frames_to_redetect'], '.1f')} "
+                    f"| {md_cell(name)} | {f['redetected']:.2f} | {_opt(f['frames_to_redetect'], '.1f')} "
                     f"| {_opt(f['confidence_before'], '.3f')} | {_opt(f['confidence_lost'], '.3f')} "
                     f"| {_opt(f['confidence_found'], '.3f')} |"
                 )
@@ -436,6 +438,8 @@ def _longterm_table(report: dict[str, Any]) -> str:
 
 def stack_table(report: dict[str, Any]) -> str:
     """The stack report's figures as a Markdown table: one row per tracker and experiment."""
+    from .report import md_cell  # names escaped (not imported before: a cold start's cost)
+
     if report["stack"] in LONGTERM_STACKS:
         return _longterm_table(report)
     lines = [
@@ -448,5 +452,7 @@ def stack_table(report: dict[str, Any]) -> str:
         for exp, f in per_exp.items():
             eao = f"{f['eao']:.4f}" if "eao" in f else "-"
             rob = f"{f['robustness']:.4f}" if "robustness" in f else "-"
-            lines.append(f"| {name} | {exp} | {eao} | {f['accuracy']:.4f} | {rob} |")
+            lines.append(
+                f"| {md_cell(name)} | {md_cell(exp)} | {eao} | {f['accuracy']:.4f} | {rob} |"
+            )
     return "\n".join(lines)
