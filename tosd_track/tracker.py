@@ -15,7 +15,10 @@ resampled so that the target measures about ``template_px`` pixels across (the w
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,6 +170,10 @@ class Tracker:
         config: a name from ``configs/`` (``fusion``, ``shape``, ``color``), a TOML path, or a
             :class:`~tosd_track.config.TrackerConfig`.
         segmenter: a :class:`~tosd_track.segmentation.Segmenter`; superpixels by default.
+
+    One tracker follows one target from one thread at a time: ``init``, ``update`` or ``reset``
+    called while another thread is inside one of them raises :class:`TrackerStateError` (make
+    one ``Tracker`` per thread).
     """
 
     def __init__(
@@ -179,10 +186,33 @@ class Tracker:
         )
         self.describer = make_describer(self.config)
         self._target: _Target | None = None
+        self._busy = threading.Lock()
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        del state["_busy"]  # a lock cannot be pickled or copied
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._busy = threading.Lock()
+
+    @contextlib.contextmanager
+    def _one_thread(self, what: str) -> Iterator[None]:
+        if not self._busy.acquire(blocking=False):
+            raise TrackerStateError(
+                f"{what}() called while another thread is inside this Tracker; use one Tracker "
+                "per thread"
+            )
+        try:
+            yield
+        finally:
+            self._busy.release()
 
     def reset(self) -> None:
         """Forget the target; ``init`` must be called again."""
-        self._target = None
+        with self._one_thread("reset"):
+            self._target = None
 
     def init(
         self,
@@ -190,10 +220,15 @@ class Tracker:
         box: tuple[float, float, float, float] | NDArray[np.floating],
     ) -> None:
         """Start tracking the object in ``box`` (``x, y, w, h`` float pixels) of ``frame``."""
-        self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
+        with self._one_thread("init"):
+            self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
         """Locate the target in the next frame."""
+        with self._one_thread("update"):
+            return self._update(frame)
+
+    def _update(self, frame: NDArray[np.generic]) -> TrackResult:
         if self._target is None:
             raise TrackerStateError("update() called before init()")
         t = self._target
