@@ -104,9 +104,16 @@ def test_workspace_force_removes_only_what_it_made(data: Path, tmp_path: Path) -
     (ws / "results/tosd").mkdir(parents=True)
     (ws / "results/tosd/ball1_001.bin").write_text("run")
     (ws / "sequences/book/notes.txt").write_text("mine")
-    (ws / "sequences/list.txt").write_text("ball1\n")  # ours, edited: replaced
+    (ws / "sequences/list.txt").write_text("ball1\n")  # ours, edited: kept, the run stops
     data_before = snapshot(data)
     (data / "list.txt").write_text("book\n")
+    before = snapshot(ws)
+    one_line_error(
+        cli("vot-workspace", str(data), str(ws), "--force"),
+        "sequences/list.txt: edited since tosd-track vot-workspace wrote it; kept",
+    )
+    assert snapshot(ws) == before and (ws / "sequences/list.txt").read_text() == "ball1\n"
+    (ws / "sequences/list.txt").unlink()  # moved away: the rerun may write it again
     out = cli("vot-workspace", str(data), str(ws), "--force")
     assert out.returncode == 0, out.stderr
     assert (ws / "results/tosd/ball1_001.bin").read_text() == "run"

@@ -9,14 +9,17 @@ one of the toolkit's own stacks such as ``vot2020/shortterm`` in ``config.yaml``
 ``vot evaluate`` and ``vot analysis`` need no download.
 
 The workspace also holds ``.tosd-track-workspace``, the list of every file and folder this
-function made. ``force`` removes only those (never the toolkit's ``results/`` or a user's files)
-and refuses a non-empty folder without that list. The workspace is built in a hidden temporary
+function made, with each file's SHA-256. ``force`` removes only those (never the toolkit's
+``results/`` or a user's files) and refuses a non-empty folder without that list; a listed file
+that was edited since (a ``trackers.ini`` the user changed) is kept: the run says so and stops
+before it changes anything. The workspace is built in a hidden temporary
 folder and moved into place at the end, ``config.yaml`` last, so a failure midway leaves nothing
 the toolkit would take for a finished workspace.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import sys
@@ -62,6 +65,16 @@ STACKS: tuple[str, ...] = (DEFAULT_STACK, *MULTISTART_STACKS, *LONGTERM_STACKS)
 
 # a manifest: path relative to the workspace -> "f" (file), "l" (symbolic link) or "d" (folder)
 _Entries = dict[str, str]
+# a file's SHA-256 (hex) where the manifest records it (``f=<sha256> <path>``)
+_Hashes = dict[str, str]
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 def _region_line(row: np.ndarray) -> str:
@@ -132,8 +145,9 @@ def _check_inputs(
     return config, python
 
 
-def _read_manifest(ws: Path) -> _Entries:
-    """The entries an earlier run made, each checked to be still ours and inside ``ws``."""
+def _read_manifest(ws: Path) -> tuple[_Entries, _Hashes]:
+    """The entries an earlier run made and their files' hashes, each checked to be still ours
+    (unedited) and inside ``ws``."""
     path = ws / MARKER
     if not path.is_file() or path.is_symlink():
         raise DatasetError(
@@ -144,10 +158,15 @@ def _read_manifest(ws: Path) -> _Entries:
     if not lines or lines[0] != _HEADER:
         raise DatasetError(f"{path}: not a tosd-track workspace list; refusing to use it")
     entries: _Entries = {}
+    hashes: _Hashes = {}
     for line in lines[1:]:
         kind, _, rel = line.partition(" ")
+        kind, _, digest = kind.partition("=")
         p = Path(rel)
-        if kind not in ("f", "l", "d") or not p.parts or p.is_absolute() or ".." in p.parts:
+        bad_digest = digest and (kind != "f" or len(digest) != 64)
+        if kind not in ("f", "l", "d") or bad_digest or not p.parts or p.is_absolute():
+            raise DatasetError(f"{path}: malformed entry {line!r}; refusing to use it")
+        if ".." in p.parts:
             raise DatasetError(f"{path}: malformed entry {line!r}; refusing to use it")
         # a folder swapped for a link would lead the removal out of the workspace
         if not (ws / p).parent.resolve().is_relative_to(ws):
@@ -155,8 +174,15 @@ def _read_manifest(ws: Path) -> _Entries:
         now = _kind(ws / p)
         if now is not None and now != kind:
             raise DatasetError(f"{ws / p}: changed since tosd-track made it; refusing to remove it")
+        if digest and now == "f" and _sha256(ws / p) != digest:
+            raise DatasetError(
+                f"{ws / p}: edited since tosd-track vot-workspace wrote it; kept, and nothing "
+                "else changed (move it away to rewrite the workspace)"
+            )
         entries[rel] = kind
-    return entries
+        if digest:
+            hashes[rel] = digest
+    return entries, hashes
 
 
 def _remove(ws: Path, entries: _Entries) -> None:
@@ -171,10 +197,18 @@ def _remove(ws: Path, entries: _Entries) -> None:
             p.unlink()
 
 
-def _write_manifest(ws: Path, entries: _Entries) -> None:
+def _write_manifest(ws: Path, entries: _Entries, hashes: _Hashes) -> None:
+    def kind(rel: str) -> str:
+        return f"f={hashes[rel]}" if entries[rel] == "f" and rel in hashes else entries[rel]
+
     tmp = ws / f"{MARKER}.new"
-    tmp.write_text(_HEADER + "\n" + "".join(f"{entries[r]} {r}\n" for r in sorted(entries)))
+    tmp.write_text(_HEADER + "\n" + "".join(f"{kind(r)} {r}\n" for r in sorted(entries)))
     os.replace(tmp, ws / MARKER)  # never half a list
+
+
+def _hashes(root: Path, entries: _Entries) -> _Hashes:
+    """The SHA-256 of each file entry under ``root``."""
+    return {r: _sha256(root / r) for r, k in entries.items() if k == "f"}
 
 
 def _build(
@@ -276,12 +310,13 @@ def write_workspace(
         data, ws, sequences, config, python or sys.executable, repetitions, stack
     )
     old: _Entries = {}
+    old_hashes: _Hashes = {}
     if ws.is_dir() and any(ws.iterdir()):
         if not force:
             raise DatasetError(
                 f"{workspace}: workspace folder exists and is not empty (use --force to overwrite)"
             )
-        old = _read_manifest(ws)
+        old, old_hashes = _read_manifest(ws)
     try:
         ws.parent.mkdir(parents=True, exist_ok=True)
         # build beside the final place (same file system, so the moves are renames)
@@ -296,14 +331,17 @@ def write_workspace(
                 raise DatasetError(
                     f"{ws / rel}: exists and was not made by tosd-track; refusing to replace it"
                 )
+        hashes = _hashes(tmp, new)
         if not ws.exists():
-            _write_manifest(tmp, new)
+            _write_manifest(tmp, new, hashes)
             os.rename(tmp, ws)  # the whole workspace appears at once
             return Path(workspace)
         _remove(ws, old)
-        _write_manifest(ws, {**{r: k for r, k in old.items() if _kind(ws / r) == k}, **new})
+        kept = {r: k for r, k in old.items() if _kind(ws / r) == k}
+        _write_manifest(ws, {**kept, **new}, {**old_hashes, **hashes})
         _move_in(tmp, ws, new)
-        _write_manifest(ws, {**{r: k for r, k in old.items() if _kind(ws / r) == k}, **new})
+        kept = {r: k for r, k in old.items() if _kind(ws / r) == k}
+        _write_manifest(ws, {**kept, **new}, {**old_hashes, **hashes})
     except OSError as exc:
         raise DatasetError(f"{workspace}: cannot write the workspace: {exc}") from None
     finally:
