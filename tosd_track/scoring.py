@@ -18,6 +18,7 @@ warning.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable, Mapping
 from collections.abc import Sequence as Seq
@@ -150,6 +151,8 @@ def tracker_dirs(
         for p in entries:
             if p.is_symlink() and not p.exists():
                 _note(notes, f"{p}: broken symbolic link or symlink loop; skipped", stacklevel=4)
+            elif p in dirs and (why := _unreadable(p)) is not None:
+                _note(notes, f"{p}: cannot read the folder ({why}); skipped", stacklevel=4)
             elif p in dirs and (p, p.name) not in found:
                 runs = _run_folders(p, layout) if layout.nested else []
                 runs = [q for q in runs if q.resolve() not in seen]
@@ -178,6 +181,16 @@ def _run_folders(folder: Path, layout: ResultLayout) -> list[Path]:
     except OSError:  # unreadable: no runs we can score
         return []
     return [q for q in subs if layout.holds(q)]
+
+
+def _unreadable(folder: Path) -> str | None:
+    """Why ``folder`` cannot be listed (``Permission denied``...), or None if it can."""
+    try:
+        with os.scandir(folder) as entries:
+            next(entries, None)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None
 
 
 def _note_missing(res: ScoredSet, name: str, n_sequences: int) -> None:
