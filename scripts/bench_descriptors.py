@@ -32,7 +32,7 @@ from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import hsv_bin_index
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
-from tosd_track.descriptors.objects import describe_masks
+from tosd_track.descriptors.objects import ObjectDescriptors, describe_masks
 from tosd_track.metrics.matching import matching_metrics
 from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
 from tosd_track.threads import single_thread
@@ -58,6 +58,11 @@ def _describe(
         with torch.no_grad():
             out["learned"] = net(*prepare_inputs(img, masks, window[None], cfg, grey_image))
     return out
+
+
+def _part(d: Any, kind: str) -> Any:
+    """A descriptor of ``kind`` (``shape``, ``color``, ``fused``): hand-crafted or learned."""
+    return d.part(kind) if isinstance(d, ObjectDescriptors) else getattr(d, kind)
 
 
 def main() -> None:
@@ -100,13 +105,13 @@ def study(args: argparse.Namespace) -> None:
             crop, win = object_crop(frame, seq.boxes[i], cfg.template_px)
             d = _describe(crop, win, cfg, seg, grey_image, net)
             for src, k in gallery:
-                gallery[(src, k)].append(np.asarray(getattr(d[src], k)[0]))
+                gallery[(src, k)].append(np.asarray(_part(d[src], k)[0]))
             seq_of.append(s_id)
             for _ in range(args.warps):
                 wimg, wwin, _ = random_view(crop, win, rng)
                 q = _describe(wimg, wwin, cfg, seg, grey_image, net)
                 for src, k in queries:
-                    queries[(src, k)].append(np.asarray(getattr(q[src], k)[0]))
+                    queries[(src, k)].append(np.asarray(_part(q[src], k)[0]))
                 owner.append(len(gallery[("hand", "fused")]) - 1)
     owner_arr, seq_arr = np.array(owner), np.array(seq_of)
     if net is not None:

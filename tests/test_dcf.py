@@ -110,11 +110,15 @@ def test_scale_filter_finds_a_known_scale_change(zoom: float) -> None:
 
 
 def test_config_keys_checked() -> None:
-    with pytest.raises(ConfigError, match="template_model must be one of ncc, dcf"):
+    with pytest.raises(
+        ConfigError, match="template_model must be one of 'dcf', 'ncc', got 'mosse'"
+    ):
         TrackerConfig(template_model="mosse")
-    with pytest.raises(ConfigError, match="scale_model must be one of search, dsst"):
+    with pytest.raises(
+        ConfigError, match="scale_model must be one of 'search', 'dsst', got 'pyramid'"
+    ):
         TrackerConfig(scale_model="pyramid")
-    with pytest.raises(ConfigError, match="dcf_lr must be in"):
+    with pytest.raises(ConfigError, match=r"dcf_lr must be in \[0, 1\], got 2.0"):
         TrackerConfig(dcf_lr=2.0)
 
 

@@ -124,10 +124,12 @@ def test_configs() -> None:
     assert load_config("fusion").name == "fusion"
     with pytest.raises(ConfigError, match="unknown configuration 'nope'; known: color, fusion"):
         load_config("nope")
-    with pytest.raises(ConfigError, match="w_motion must be >= 0"):
+    with pytest.raises(
+        ConfigError, match=r"^config 'fusion': w_motion must be in \[0, 1\], got -1$"
+    ):
         TrackerConfig(w_motion=-1)
     with pytest.raises(
-        ConfigError, match="template_features must be 'grey' or 'gradient', got 'hog'"
+        ConfigError, match="template_features must be one of 'gradient', 'grey', got 'hog'"
     ):
         TrackerConfig(template_features="hog")
 
@@ -229,7 +231,7 @@ def test_fusion_is_weighted_cosine() -> None:
     c = rng.normal(size=(3, 7))
     s /= np.linalg.norm(s, axis=1, keepdims=True)
     c /= np.linalg.norm(c, axis=1, keepdims=True)
-    f = fuse(s, c, 0.4, 0.6)
+    f = fuse([s, c], [0.4, 0.6])
     np.testing.assert_allclose(f[0] @ f[1], 0.4 * (s[0] @ s[1]) + 0.6 * (c[0] @ c[1]))
 
 
@@ -237,7 +239,9 @@ def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
     from tosd_track.tracking.cues import CueFusion
 
     d = np.ones(4) / 2
-    cues = CueFusion((d, d, d), 0.4, 0.6, reliability=0.02, reliability_lr=0.1, template_lr=0.1)
+    cues = CueFusion(
+        (d, d, d), np.array([0.4, 0.6]), reliability=0.02, reliability_lr=0.1, template_lr=0.1
+    )
     wins = np.array([[10, 10, 20, 20], [60, 10, 20, 20], [12, 10, 20, 20]], float)
     # rows: shape, colour; columns: the target, a distractor far away, a near duplicate
     sims = np.array([[0.6, 0.9, 0.95], [0.9, 0.5, 0.2]])
@@ -251,7 +255,7 @@ def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
     assert trusted is not None and trusted[0] - trusted[1] > neutral[0] - neutral[1] + 0.1
     assert np.isclose(trusted[0], 0.9, atol=0.01)  # colour alone decides
     # unweighted (learned descriptors, or cue_reliability = 0): the fused descriptor decides
-    fixed = CueFusion((d, d, d), 0.4, 0.6, 0.0, 0.1, 0.1)
+    fixed = CueFusion((d, d, d), np.array([0.4, 0.6]), 0.0, 0.1, 0.1)
     assert fixed.weigh(sims) is None
 
 

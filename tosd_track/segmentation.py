@@ -4,21 +4,31 @@ The paper segments with FastSAM, whose weights cannot be downloaded here. The de
 needs no weights: SLIC superpixels (OpenCV contrib's ``ximgproc``, about 4 ms on a 100 x 100
 crop), which a candidate's window then groups into one object mask using the colour likelihood.
 A learned zero-shot segmenter plugs in through the :class:`Segmenter` protocol: anything that
-labels the pixels of a crop with region ids.
+labels the pixels of a crop with region ids. :data:`SEGMENTERS` holds the segmenters a
+configuration names (its ``segmenter`` key) with how each is built from the configuration;
+:func:`register_segmenter` adds one.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+if TYPE_CHECKING:  # the config imports this module's registry lazily: no cycle at run time
+    from .config import TrackerConfig
+
 __all__ = [
+    "SEGMENTERS",
+    "GridSegmenter",
     "Segmenter",
     "SuperpixelSegmenter",
     "candidate_masks",
+    "make_segmenter",
+    "register_segmenter",
     "segment_object",
     "window_likelihood",
 ]
@@ -52,6 +62,41 @@ class SuperpixelSegmenter:
         )
         slic.iterate(self.iterations)
         return np.asarray(slic.getLabels(), dtype=np.int32)
+
+
+class GridSegmenter:
+    """Square cells of ``region_size`` pixels: no image content, a baseline against which a
+    segmenter's masks can be measured (a candidate's mask is then its window's cells)."""
+
+    def __init__(self, region_size: int = 8) -> None:
+        self.region_size = int(region_size)
+
+    def segment(self, image: NDArray[np.uint8]) -> NDArray[np.int32]:
+        h, w = image.shape[:2]
+        s = self.region_size
+        cols = -(-w // s)
+        rows = np.arange(h, dtype=np.int32)[:, None] // s
+        return np.asarray(rows * cols + np.arange(w, dtype=np.int32)[None] // s, dtype=np.int32)
+
+
+#: the segmenters a configuration may name, each built from the configuration
+SEGMENTERS: dict[str, Callable[[TrackerConfig], Segmenter]] = {
+    "superpixel": lambda cfg: SuperpixelSegmenter(
+        cfg.superpixel_size, cfg.superpixel_iterations, cfg.superpixel_algorithm
+    ),
+    "grid": lambda cfg: GridSegmenter(cfg.superpixel_size),
+}
+
+
+def register_segmenter(name: str, build: Callable[[TrackerConfig], Segmenter]) -> None:
+    """Make a segmenter available to configurations as ``segmenter = name`` (replacing one of
+    that name); ``build`` makes it from a configuration."""
+    SEGMENTERS[name] = build
+
+
+def make_segmenter(config: TrackerConfig) -> Segmenter:
+    """The segmenter the configuration names."""
+    return SEGMENTERS[config.segmenter](config)
 
 
 def candidate_masks(

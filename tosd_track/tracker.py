@@ -27,7 +27,7 @@ from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
 from .errors import TrackerStateError
 from .motion import MotionModel
-from .segmentation import Segmenter, SuperpixelSegmenter, candidate_masks
+from .segmentation import Segmenter, candidate_masks, make_segmenter
 from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
 from .tracking.dcf import ScaleFilter, make_matcher
@@ -133,9 +133,8 @@ def _new_target(
     masks = candidate_masks(labels, like, wins, cfg.mask_likelihood)
     desc = describer.describe(crop, grey, idx, masks, wins, grey_image)
     cues = CueFusion(
-        (desc[0][0], desc[1][0], desc[2][0]),
-        cfg.w_shape,
-        cfg.w_color,
+        tuple(d[0] for d in desc.stacked),
+        cfg.cue_weights(),
         cfg.cue_reliability,
         cfg.reliability_lr,
         cfg.template_lr,
@@ -166,7 +165,8 @@ class Tracker:
     Args:
         config: a name from ``configs/`` (``fusion``, ``shape``, ``color``), a TOML path, or a
             :class:`~tosd_track.config.TrackerConfig`.
-        segmenter: a :class:`~tosd_track.segmentation.Segmenter`; superpixels by default.
+        segmenter: a :class:`~tosd_track.segmentation.Segmenter`; by default the one the
+            config names (``segmenter``, superpixels unless told).
     """
 
     def __init__(
@@ -174,9 +174,7 @@ class Tracker:
     ) -> None:
         self.config = load_config(config)
         cfg = self.config
-        self.segmenter = segmenter or SuperpixelSegmenter(
-            cfg.superpixel_size, cfg.superpixel_iterations, cfg.superpixel_algorithm
-        )
+        self.segmenter = segmenter or make_segmenter(cfg)
         self.describer = make_describer(self.config)
         self._target: _Target | None = None
 

@@ -6,27 +6,34 @@ matching), also used on its own by ``scripts/bench_descriptors.py``.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..config import TrackerConfig
-from .color import color_descriptors
-from .fusion import fuse
-from .keypoints import detect_salient_points
-from .shape import shape_descriptors
+from .fusion import CUES, CueInput, cue_weights, fuse
 
 __all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]
 
 
-class ObjectDescriptors(NamedTuple):
-    """Unit descriptors of K objects: ``shape`` ``(K, Ds)``, ``color`` ``(K, Dc)``, ``fused``
-    (a tuple, so that a cue can be picked by index: 0 shape, 1 colour, 2 fused)."""
+@dataclass(frozen=True, eq=False)
+class ObjectDescriptors:
+    """Unit descriptors of K objects: one ``(K, D_c)`` per cue of ``names`` (``parts``, in the
+    configuration's order) and the ``fused`` one ``(K, D)``."""
 
-    shape: NDArray[np.float64]
-    color: NDArray[np.float64]
+    names: tuple[str, ...]
+    parts: tuple[NDArray[np.float64], ...]
     fused: NDArray[np.float64]
+
+    def part(self, name: str) -> NDArray[np.float64]:
+        """The descriptors of cue ``name``, or the fused ones (``"fused"``)."""
+        return self.fused if name == "fused" else self.parts[self.names.index(name)]
+
+    @property
+    def stacked(self) -> tuple[NDArray[np.float64], ...]:
+        """The cues' descriptors, then the fused ones."""
+        return (*self.parts, self.fused)
 
 
 def window_attention(shape: tuple[int, int], windows: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -57,28 +64,14 @@ def describe_masks(
         masks: the objects' masks.
         windows: ``(K, 4)`` boxes ``x, y, w, h`` of the objects; the colour attention is a
             Gaussian centred on each box (an object's outskirts are often background).
-        cfg: the configuration (descriptor sizes and weights).
+        cfg: the configuration (its cues, their sizes and weights).
         grey_image: the image has no colour (value-only bins, no smoothing across hue).
     """
-    k = len(windows)
-    n_bins = int(np.prod(cfg.color_bins))
     att = window_attention(grey.shape, windows)
-    if cfg.w_color > 0:
-        color = color_descriptors(
-            bin_index, masks, att, n_bins, None if grey_image else cfg.color_bins
-        )
-    else:
-        color = np.zeros((k, 1))
-    if cfg.w_shape > 0:
-        pts, wts = detect_salient_points(grey, masks, cfg.shape_points, cfg.salient_detector)
-        shape = shape_descriptors(
-            pts,
-            wts,
-            cfg.shape_radial_bins,
-            cfg.shape_angular_bins,
-            cfg.shape_neighbors,
-            cfg.shape_prune,
-        )
-    else:
-        shape = np.zeros((k, 1))
-    return ObjectDescriptors(shape, color, fuse(shape, color, cfg.w_shape, cfg.w_color))
+    seen = CueInput(grey, bin_index, masks, att, cfg, grey_image)
+    weights = cue_weights(cfg)
+    parts = tuple(
+        CUES[name].describe(seen) if w > 0 else np.zeros((len(windows), 1))
+        for name, w in zip(cfg.cues, weights, strict=True)
+    )
+    return ObjectDescriptors(cfg.cues, parts, fuse(parts, weights))

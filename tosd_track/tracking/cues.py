@@ -1,4 +1,5 @@
-"""The candidates' match against the target, its shape and colour cues weighted by reliability."""
+"""The candidates' match against the target, its cues (shape and colour by default) weighted by
+their reliability."""
 
 from __future__ import annotations
 
@@ -11,15 +12,14 @@ from ..metrics.overlap import box_iou
 
 __all__ = ["CueFusion"]
 
-SHAPE, COLOUR, FUSED = 0, 1, 2
-
 
 class CueFusion:
     """Templates of the target's descriptors and each cue's reliability.
 
     Args:
-        first: the target's descriptors at ``init`` (shape, colour, fused), each ``(D,)``.
-        w_shape, w_color: the cues' configured weights.
+        first: the target's descriptors at ``init``: one ``(D_c,)`` per cue (in the config's
+            order), then the fused one ``(D,)``.
+        weights: the cues' configured weights ``(C,)``.
         reliability: the ``cue_reliability`` scale; 0 (or learned descriptors, ``weighted =
             False``) leaves the fused descriptor's own fusion in charge.
         reliability_lr, template_lr: learning rates of the reliability and the running templates.
@@ -27,9 +27,8 @@ class CueFusion:
 
     def __init__(
         self,
-        first: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
-        w_shape: float,
-        w_color: float,
+        first: tuple[NDArray[np.float64], ...],
+        weights: NDArray[np.float64],
         reliability: float,
         reliability_lr: float,
         template_lr: float,
@@ -37,32 +36,32 @@ class CueFusion:
     ) -> None:
         self.first = first
         self.running = tuple(d.copy() for d in first)
-        self.weights = np.array([w_shape, w_color])
+        self.weights = np.asarray(weights, dtype=np.float64)
+        self.fused = len(first) - 1  # the fused descriptor's index; the cues' are before it
         self.scale = reliability
         self.reliability_lr = reliability_lr
         self.template_lr = template_lr
         self.weighted = weighted and reliability > 0
         # each cue's reliability: running mean of its margin between target and distractors
-        self.reliability = np.zeros(2)
+        self.reliability = np.zeros(len(self.weights))
         self.n_reliability = 0
 
     def cue_similarity(self, desc: ObjectDescriptors, cue: int) -> NDArray[np.float64]:
-        """Similarity ``(K,)`` of the candidates' descriptor ``cue`` (:data:`SHAPE`,
-        :data:`COLOUR`, :data:`FUSED`) with the target: the mean over its two templates."""
-        return 0.5 * similarity(desc[cue], self.first[cue]) + 0.5 * similarity(
-            desc[cue], self.running[cue]
-        )
+        """Similarity ``(K,)`` of the candidates' descriptor ``cue`` (a cue's index, or
+        :attr:`fused`) with the target: the mean over its two templates."""
+        d = desc.stacked[cue]
+        return 0.5 * similarity(d, self.first[cue]) + 0.5 * similarity(d, self.running[cue])
 
     def match(self, desc: ObjectDescriptors) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The cues' similarities ``(2, K)`` and the candidates' descriptor match ``(K,)``:
+        """The cues' similarities ``(C, K)`` and the candidates' descriptor match ``(K,)``:
         :meth:`weigh` where the cues are weighted, else the fused descriptor's cosine (the
         configured weights, or the learned fusion)."""
-        cue_sims = np.stack([self.cue_similarity(desc, c) for c in (SHAPE, COLOUR)])
+        cue_sims = np.stack([self.cue_similarity(desc, c) for c in range(self.fused)])
         weighed = self.weigh(cue_sims)
-        return cue_sims, self.cue_similarity(desc, FUSED) if weighed is None else weighed
+        return cue_sims, self.cue_similarity(desc, self.fused) if weighed is None else weighed
 
     def weigh(self, cue_sims: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """Shape and colour similarities ``(2, K)`` averaged with their configured weights
+        """The cues' similarities ``(C, K)`` averaged with their configured weights
         scaled by ``1 + tanh(r / reliability)``, ``r`` each cue's reliability: a cue that has
         told the target from its distractors counts up to twice, one that has preferred
         distractors fades out. None when the cues are not weighted (or both faded out)."""
@@ -93,10 +92,10 @@ class CueFusion:
         """Blend candidate ``best``'s descriptors into the running templates."""
         lr = self.template_lr
         running = []
-        for old, new in zip(self.running, desc, strict=True):
+        for old, new in zip(self.running, desc.stacked, strict=True):
             d = (1 - lr) * old + lr * new[best]
             running.append(d / max(float(np.linalg.norm(d)), 1e-12))
-        self.running = (running[0], running[1], running[2])
+        self.running = tuple(running)
 
     def learn_reliability(
         self, wins: NDArray[np.float64], best: int, cue_sims: NDArray[np.float64]

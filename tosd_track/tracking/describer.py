@@ -9,13 +9,14 @@ from numpy.typing import NDArray
 
 from ..config import TrackerConfig
 from ..descriptors.objects import ObjectDescriptors, describe_masks
+from ..errors import ConfigError
 
 __all__ = ["Describer", "HandcraftedDescriber", "LearnedDescriber", "make_describer"]
 
 
 class Describer(Protocol):
-    """The (shape, colour, fused) descriptors, each ``(K, D)`` of unit rows, of the object masks
-    ``(K, H, W)`` of candidate windows ``(K, 4)`` in a crop."""
+    """The descriptors (one per cue, then the fused one), each ``(K, D)`` of unit rows, of the
+    object masks ``(K, H, W)`` of candidate windows ``(K, 4)`` in a crop."""
 
     def describe(
         self,
@@ -47,9 +48,18 @@ class HandcraftedDescriber:
 
 
 class LearnedDescriber:
-    """The shipped learned TOSD network (torch, imported once here, not per frame)."""
+    """The shipped learned TOSD network (torch, imported once here, not per frame): its shape
+    and colour branches are the cues ``"shape"`` and ``"color"``, its fusion head the fused."""
+
+    CUES = ("shape", "color")
 
     def __init__(self, config: TrackerConfig) -> None:
+        missing = [c for c in config.cues if c not in self.CUES]
+        if missing:
+            raise ConfigError(
+                f"config {config.name!r}: the learned descriptor has no cue {missing[0]!r}; "
+                f"its cues: {', '.join(self.CUES)}"
+            )
         import torch
 
         from ..descriptors.learned import prepare_inputs, shipped_model
@@ -70,8 +80,9 @@ class LearnedDescriber:
     ) -> ObjectDescriptors:
         with self._torch.no_grad():
             out = self._model(*self._prepare(crop, masks, wins, self.config, grey_image))
-        parts = (out.shape, out.color, out.fused)
-        return ObjectDescriptors(*(t.numpy().astype(np.float64) for t in parts))
+        branches = {"shape": out.shape, "color": out.color}
+        parts = tuple(branches[c].numpy().astype(np.float64) for c in self.config.cues)
+        return ObjectDescriptors(self.config.cues, parts, out.fused.numpy().astype(np.float64))
 
 
 def make_describer(config: TrackerConfig) -> Describer:
