@@ -7,7 +7,8 @@ Each row is the default configuration with ``max_upsample = 100`` (the target re
 makes frames cheaper) and one key (or a key and the key it needs: ``search_factor`` with
 ``max_search_factor``, ``dsst_scales`` with ``scale_model = "dsst"``) at the end of its range
 that costs most. Each runs in its own process, one thread: ``init`` and ``--frames`` updates; the
-table gives the slowest update's wall and CPU time and the process's peak resident memory. The
+table gives the slowest update's wall time, its CPU time (the process's, every thread: what
+other processes on a busy machine do not inflate) and the process's peak resident memory. The
 ranges in ``tosd_track/config.py`` are chosen so that every row stays under the budget of
 1 s and 1 GiB a frame (``docs/config.md``). A ``lost`` row forces a lost target (every frame
 below the lost bar), so that the full-frame search of ``redetect_tiles`` runs every frame.
@@ -78,10 +79,10 @@ def _one(sequence: str, frames: int, overrides: dict[str, Any]) -> dict[str, flo
         tracker = Tracker(cfg)
         tracker.init(images[0], seq.init_box)
         for img in images[1:]:
-            t0, c0 = time.perf_counter(), time.thread_time()
+            t0, c0 = time.perf_counter(), time.process_time()
             tracker.update(img)
             wall = max(wall, time.perf_counter() - t0)
-            cpu = max(cpu, time.thread_time() - c0)
+            cpu = max(cpu, time.process_time() - c0)
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {"wall_s": wall, "cpu_s": cpu, "peak_mib": peak_mib}
 

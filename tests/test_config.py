@@ -185,6 +185,33 @@ def test_every_bound_is_refused_in_one_line(tmp_path: Path, name: str) -> None:
         assert check_types(TrackerConfig, {name: _value(name, item)}, "x")
 
 
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [  # issue 28 item 9: each of these ran out of memory or time, or crashed, before
+        ("search_factor = 1e6", "search_factor must be in [1, 8], got 1000000.0"),
+        ("template_px = 100000", "template_px must be in [8, 160], got 100000"),
+        ("shape_points = 1e9", "shape_points must be an int, got 1000000000.0"),
+        ("shape_points = 1000000000", "shape_points must be in [3, 256], got 1000000000"),
+        (
+            "color_bins = [1e5, 1e5, 1e5]",
+            "color_bins must be a list of 3 ints, got [100000.0, 100000.0, 100000.0]",
+        ),
+        ("color_bins = [100000, 8, 4]", "color_bins must be in [1, 32] each, got [100000, 8, 4]"),
+        ("dsst_scales = 1000000001", "dsst_scales must be in [1, 65], got 1000000001"),
+        (
+            "superpixel_iterations = 1000000",
+            "superpixel_iterations must be in [1, 10], got 1000000",
+        ),
+    ],
+)
+def test_the_reported_huge_values_are_refused(tmp_path: Path, line: str, message: str) -> None:
+    path = tmp_path / "x.toml"
+    path.write_text(line + "\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(path)
+    assert str(exc.value) == f"{path}: {message}"
+
+
 @pytest.mark.parametrize("name", CHOICES)
 def test_every_choice_is_declared(name: str) -> None:
     allowed = ", ".join(repr(a) for a in get_args(HINTS[name]))
@@ -204,7 +231,7 @@ def test_bound_error_through_the_command(tmp_path: Path) -> None:
     assert (
         out.stderr.strip()
         .splitlines()[-1]
-        .endswith(f"{path}: search_factor must be in (0, 8], got 1000000.0")
+        .endswith(f"{path}: search_factor must be in [1, 8], got 1000000.0")
     ), out.stderr
     assert "Traceback" not in out.stderr and not (tmp_path / "demo").exists()
 
@@ -294,7 +321,10 @@ def test_cues_by_name(tmp_path: Path) -> None:
             'cues = ["color", "color"]',
             "config 'c': cues must name each cue once, got ['color', 'color']",
         ),
-        ('cues = ["shape"]\nw_shape = 0', "config 'c': the cues' weights must not all be 0"),
+        (
+            'cues = ["shape"]\nw_shape = 0',
+            "config 'c': the cues' weights must sum to at least 0.001",
+        ),
     ]:
         path.write_text(text + "\n")
         with pytest.raises(ConfigError) as exc:

@@ -3,15 +3,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import struct
 import tempfile
 import time
+import typing
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -202,14 +204,86 @@ def _toml(keys: list[str]) -> st.SearchStrategy[str]:
 
 
 TRACKER_KEYS = [f for f in TrackerConfig.__dataclass_fields__]
+TRACKER_FIELDS = {f.name: f for f in dataclasses.fields(TrackerConfig)}
 BENCH_KEYS = [f for f in BenchConfig.__dataclass_fields__ if f not in ("kind", "data")]
 
 
 @FUZZ
-@given(text=st.one_of(_toml(TRACKER_KEYS), any_text, st.binary(max_size=80)))
+@given(text=st.one_of(_toml([*TRACKER_KEYS, "base"]), any_text, st.binary(max_size=80)))
 def test_tracker_toml(work: Path, text: str | bytes) -> None:
     path = _write(work / "t.toml", text)
     _accepts(lambda: load_config(path))
+
+
+# issue 28 item 9: huge values (search_factor = 1e6, template_px = 100000, color_bins =
+# [1e5, 1e5, 1e5], dsst_scales = 1000000001, ...) are refused when read, before any frame
+huge_number = st.one_of(
+    st.integers(1_000_001, 2**63 - 1), st.floats(1e6, 1e308), st.integers(-(2**63), -1)
+)
+huge_value = st.one_of(huge_number, st.lists(huge_number, min_size=3, max_size=3))
+huge_toml = st.dictionaries(st.sampled_from(TRACKER_KEYS), huge_value, min_size=1, max_size=4)
+
+
+@FUZZ
+@given(values=huge_toml)
+def test_tracker_toml_huge_values_are_refused(work: Path, values: dict[str, Any]) -> None:
+    path = _write(work / "h.toml", "".join(f"{k} = {_toml_value(v)}\n" for k, v in values.items()))
+    with pytest.raises(TosdError) as exc:
+        load_config(path)
+    assert "\n" not in str(exc.value) and str(exc.value).startswith(f"{path}: ")
+
+
+def _in_range(name: str) -> st.SearchStrategy[Any]:
+    """Any value field ``name`` declares acceptable (a choice, a number in its range)."""
+    f = TRACKER_FIELDS[name]
+    hint = typing.get_type_hints(TrackerConfig)[name]
+    if typing.get_origin(hint) is Literal:
+        return st.sampled_from([a for a in typing.get_args(hint) if a not in ("xfeat", "learned")])
+    if isinstance(f.default, bool):
+        return st.booleans()
+    r = f.metadata["range"]
+    if isinstance(f.default, tuple):
+        return st.tuples(*[st.integers(int(r.lo), int(r.hi))] * 3)
+    if isinstance(f.default, int):
+        return st.integers(int(r.lo), int(r.hi))
+    return st.floats(r.lo, r.hi, exclude_min=r.lo_open)
+
+
+SETTABLE = [
+    k
+    for k, f in TRACKER_FIELDS.items()
+    if "range" in f.metadata
+    or isinstance(f.default, bool)
+    or typing.get_origin(typing.get_type_hints(TrackerConfig)[k]) is Literal
+]
+
+
+@settings(max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    values=st.lists(st.sampled_from(SETTABLE), min_size=1, max_size=5, unique=True).flatmap(
+        lambda keys: st.fixed_dictionaries({k: _in_range(k) for k in keys})
+    )
+)
+def test_any_config_in_range_tracks(values: dict[str, Any]) -> None:
+    """A configuration inside the declared ranges is refused only for a relation between its
+    keys (a TosdError); otherwise it tracks without an exception or a numeric warning."""
+    import numpy as np
+
+    from tosd_track.tracker import Tracker
+
+    try:
+        cfg = dataclasses.replace(TrackerConfig(), **values)
+    except TosdError:
+        return
+    rng = np.random.default_rng(0)
+    frames = [rng.integers(0, 255, (48, 64, 3), dtype=np.uint8) for _ in range(3)]
+    with warnings.catch_warnings():  # an overflow or a division by zero: a range too wide
+        warnings.simplefilter("error", RuntimeWarning)
+        tracker = Tracker(cfg)
+        tracker.init(frames[0], (20.0, 14.0, 16.0, 12.0))
+        for f in frames[1:]:
+            r = tracker.update(f)
+            assert 0 <= r.score <= 1
 
 
 @FUZZ

@@ -42,6 +42,9 @@ __all__ = [
 
 CONFIG_DIR = Path(__file__).with_name("configs")
 
+#: the least sum of relative weights (the proposal maps', the cues')
+MIN_WEIGHT = 1e-3
+
 #: how many ``base`` files one configuration may stack
 MAX_BASE_DEPTH = 8
 
@@ -245,25 +248,23 @@ class TrackerConfig:
     max_upsample: float = _key(
         1.25,
         "a small target is enlarged at most this much (working px per frame px): its "
-        "upsampled pixels add cost, not detail (OTB SR 0.630 vs 0.619 without the cap)",
-        0,
+        "upsampled pixels add cost, not detail (OTB SR 0.630 vs 0.619 without the cap); 1: "
+        "never enlarged",
+        1,
         100,
-        lo_open=True,
     )
     search_factor: float = _key(
         2.2,
         "search region side / target side while tracking; larger survives faster motion "
-        "and admits more distractors",
-        0,
+        "and admits more distractors; at least 1, the crop holds the target",
+        1,
         8,
-        lo_open=True,
     )
     max_search_factor: float = _key(
         5.0,
         "cap of the gate (target sides) while the target is uncertain or lost (>= search_factor)",
-        0,
+        1,
         8,
-        lo_open=True,
     )
     # --- cues: weights of the dense proposal maps and of the candidate descriptors
     w_color_map: float = _key(1.0, "weight of the colour-likelihood objectness map", 0, 100)
@@ -281,9 +282,7 @@ class TrackerConfig:
     dcf_padding: float = _key(
         2.0, "DCF training patch side / target side; cost grows with its square", 1, 4
     )
-    dcf_sigma: float = _key(
-        0.1, "width of the DCF's Gaussian label / target size", 0, 1, lo_open=True
-    )
+    dcf_sigma: float = _key(0.1, "width of the DCF's Gaussian label / target size", 1e-3, 1)
     dcf_lambda: float = _key(
         0.01, "DCF ridge regularisation relative to a sample's mean energy", 0, 100, lo_open=True
     )
@@ -360,7 +359,9 @@ class TrackerConfig:
     shape_angular_bins: int = _key(
         8, "angular bins (a rotation is a shift along them, removed by |FFT|)", 1, 64
     )
-    shape_points: int = _key(32, "salient points per object (corners + contour)", 1, 256)
+    shape_points: int = _key(
+        32, "salient points per object (corners + contour); a shape needs 3", 3, 256
+    )
     shape_neighbors: int = _key(3, "point->point edges per point (nearest neighbours)", 0, 16)
     shape_prune: float = _key(
         0.2, "edges weaker than this fraction of the strongest are pruned", *UNIT
@@ -370,11 +371,12 @@ class TrackerConfig:
     )
     # --- motion (Kalman filter; noise in units of the target size)
     velocity_decay: float = _key(0.7, "velocity kept per frame (1: constant velocity)", *UNIT)
-    process_noise: float = _key(0.05, "std of the centre's acceleration / target size", 0, 10)
-    measurement_noise: float = _key(0.05, "std of a measured centre / target size", 0, 10)
-    scale_noise: float = _key(0.01, "std of log-scale per frame", *UNIT)
+    # a floor on the noises: with none the filter's covariance is singular
+    process_noise: float = _key(0.05, "std of the centre's acceleration / target size", 1e-3, 10)
+    measurement_noise: float = _key(0.05, "std of a measured centre / target size", 1e-3, 10)
+    scale_noise: float = _key(0.01, "std of log-scale per frame", 1e-3, 1)
     # --- scale
-    scale_step: float = _key(1.04, "scales tried per frame: 1/step, 1, step", 0, 2, lo_open=True)
+    scale_step: float = _key(1.04, "scales tried per frame: 1/step, 1, step", 1, 2)
     scale_lr: float = _key(0.15, "how far the scale moves toward the best of the three", *UNIT)
     scale_penalty: float = _key(0.985, "score factor for changing scale", *UNIT)
     scale_context: float = _key(
@@ -428,10 +430,15 @@ class TrackerConfig:
             raise ConfigError(
                 f"config {self.name!r}: cues must name each cue once, got {list(self.cues)}"
             )
-        if self.cue_weights().sum() <= 0:
-            raise ConfigError(f"config {self.name!r}: the cues' weights must not all be 0")
-        if self.w_color_map + self.w_template_map <= 0:
-            raise ConfigError(f"config {self.name!r}: w_color_map + w_template_map must be > 0")
+        # relative weights: their sum divides, and a sum of subnormals underflows
+        if self.cue_weights().sum() < MIN_WEIGHT:
+            raise ConfigError(
+                f"config {self.name!r}: the cues' weights must sum to at least {MIN_WEIGHT:g}"
+            )
+        if self.w_color_map + self.w_template_map < MIN_WEIGHT:
+            raise ConfigError(
+                f"config {self.name!r}: w_color_map + w_template_map must be at least {MIN_WEIGHT:g}"
+            )
         if self.max_search_factor < self.search_factor:
             raise ConfigError(f"config {self.name!r}: max_search_factor < search_factor")
 
