@@ -163,8 +163,8 @@ class Tracker:
     """TOSD tracker. ``Tracker(config="fusion")``, then ``init(frame, box)`` and ``update(frame)``.
 
     Args:
-        config: a name from ``configs/`` (``fusion``, ``shape``, ``color``), a TOML path, or a
-            :class:`~tosd_track.config.TrackerConfig`.
+        config: a name from ``configs/`` (``fusion``, ``shape``, ``color``,
+            ``fusion-learned``), a TOML path, or a :class:`~tosd_track.config.TrackerConfig`.
         segmenter: a :class:`~tosd_track.segmentation.Segmenter`; by default the one the
             config names (``segmenter``, superpixels unless told).
     """

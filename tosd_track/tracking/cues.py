@@ -34,6 +34,8 @@ class CueFusion:
         template_lr: float,
         weighted: bool = True,
     ) -> None:
+        if len(first) != len(weights) + 1:
+            raise ValueError(f"CueFusion: {len(weights)} cue weights for {len(first) - 1} cues")
         self.first = first
         self.running = tuple(d.copy() for d in first)
         self.weights = np.asarray(weights, dtype=np.float64)
