@@ -3,6 +3,7 @@ on test sets generated in each layout: packing, checking, each malformation, the
 
 from __future__ import annotations
 
+import time
 import zipfile
 from pathlib import Path
 
@@ -10,9 +11,16 @@ import numpy as np
 import pytest
 
 from tests.conftest import run_cli, write_images
-from tosd_track.errors import DatasetError, SubmissionError
+from tosd_track.errors import DatasetError, OutputError, SubmissionError
 from tosd_track.results.otb import write_otb_result
-from tosd_track.submission import check_archive, pack, read_test_sequences
+from tosd_track.submission import (
+    LINE_BYTES,
+    MAX_FRAMES,
+    PACK_MARK,
+    check_archive,
+    pack,
+    read_test_sequences,
+)
 
 #: (name, frames, first box) of the generated test sets
 GOT = [
@@ -127,7 +135,7 @@ B1 = f"{S1}/{S1}_001.txt"
         ({B1: b"10,12,20,16\n1,1,5,5\n"}, [f"{B1}: 2 lines for 5 frames"]),
         (
             {B1: b"10,12,20,16\n" + b"1,1,5,5\n" * 2 + b"nan,1,5,5\n1,1,5,inf\n"},
-            [f"{B1}:4: NaN or infinite value (and 1 more lines)"],
+            [f"{B1}:4: NaN value", f"{B1}:5: infinite value"],
         ),
         (
             {B1: b"11,12,20,16\n" + b"1,1,5,5\n" * 4},
@@ -143,7 +151,7 @@ B1 = f"{S1}/{S1}_001.txt"
         ),
         (
             {B1: b"10,12,20,16\n" + b"1,1,5,-5\n" * 4},
-            [f"{B1}:2: width or height <= 0 (and 3 more lines)"],
+            [f"{B1}:2: width or height < 0 (and 3 more lines)"],
         ),
         (
             {B1: None, f"{S2}/{S2}_time.txt": b"0.1\n-1\n0.1\n"},
@@ -185,8 +193,9 @@ def test_pack_refuses_bad_results_and_writes_nothing(tmp_path: Path) -> None:
     out = tmp_path / "sub.zip"
     with pytest.raises(SubmissionError, match="no archive written") as exc:
         pack("got10k", results, out, data=data)
-    assert len(exc.value.problems) == 2 and f"{S1}.txt:2: NaN" in exc.value.problems[1]
-    assert "no result GOT-10k_Test_000002.txt" in exc.value.problems[0]
+    # in sequence order
+    assert len(exc.value.problems) == 2 and f"{S1}.txt:2: NaN" in exc.value.problems[0]
+    assert "no result GOT-10k_Test_000002.txt" in exc.value.problems[1]
     assert list(tmp_path.glob("*.zip")) == [] and list(tmp_path.glob(".sub.zip*")) == []
     # a first box that is not the given one; times missing for GOT-10k
     results = _results(tmp_path / "res2", GOT, times=False)
@@ -261,3 +270,143 @@ def test_entries_are_got10k_toolkits_own(tmp_path: Path, monkeypatch: pytest.Mon
         got = {i.filename: b.read(i) for i in b.infolist() if not i.is_dir()}
     assert mine == got
     assert check_archive("got10k", theirs, data).ok
+
+
+# ---------------------------------------------------------------------------------- issue 28
+
+
+def test_pack_never_replaces_an_input_or_a_file_it_did_not_write(tmp_path: Path) -> None:
+    data = _got10k(tmp_path)
+    results = _results(tmp_path / "res", GOT)
+    box, times = results / f"{S1}.txt", results / "times" / f"{S1}_time.txt"
+    before = {p: p.read_bytes() for p in (box, times)}
+    (tmp_path / "link.txt").hardlink_to(box)  # another name of an input
+    for out in (box, times, tmp_path / "link.txt"):
+        for force in ((), ("--force",)):
+            res = run_cli("pack", "got10k", str(results), str(out), "--data", str(data), *force)
+            assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+            assert "is one of the results being packed" in res.stderr
+    assert {p: p.read_bytes() for p in (box, times)} == before
+    # the user's own file: refused, kept; --force replaces it
+    mine = tmp_path / "mine.zip"
+    mine.write_text("my notes\n")
+    res = run_cli("pack", "got10k", str(results), str(mine))
+    assert res.returncode == 2 and "not an archive tosd-track pack wrote" in res.stderr
+    assert mine.read_text() == "my notes\n" and "--force" in res.stderr
+    with zipfile.ZipFile(tmp_path / "theirs.zip", "w") as z:  # a zip, but not ours
+        z.writestr("a.txt", "1")
+    with pytest.raises(OutputError, match="not an archive tosd-track pack wrote"):
+        pack("got10k", results, tmp_path / "theirs.zip")
+    assert zipfile.ZipFile(tmp_path / "theirs.zip").namelist() == ["a.txt"]
+    res = run_cli("pack", "got10k", str(results), str(mine), "--force")
+    assert res.returncode == 0, res.stderr
+    assert zipfile.ZipFile(mine).comment == PACK_MARK
+    # an archive pack wrote is replaced without --force
+    box.write_text(box.read_text().replace("10.0000,12.0000", "10.0000,12.0004", 1))
+    again = pack("got10k", results, mine, data=data)
+    assert b"10.000,12.000" in zipfile.ZipFile(again.archive).read(B1)
+    # a folder as OUT says so (no temporary name)
+    (tmp_path / "adir").mkdir()
+    res = run_cli("pack", "got10k", str(results), str(tmp_path / "adir"))
+    assert res.returncode == 2 and res.stderr.count("\n") == 1
+    assert "adir: is a folder: name the archive to write" in res.stderr and ".tmp" not in res.stderr
+    res = run_cli("pack", "got10k", "--check", str(mine), "--data", str(data), "--force")
+    assert res.returncode == 2 and "takes no RESULTS, OUT or --force" in res.stderr
+
+
+def test_pack_names_each_kind_of_bad_box(tmp_path: Path) -> None:
+    data = _got10k(tmp_path)
+    results = _results(tmp_path / "res", GOT)
+    (results / f"{S1}.txt").write_text(
+        "10,12,20,16\n1,1,5,inf\nnan,1,5,5\n1 1 -5 5\n1\t1\t0\t5\n"  # tabs and spaces are fine
+    )
+    res = run_cli("pack", "got10k", str(results), str(tmp_path / "o.zip"), "--data", str(data))
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and not (tmp_path / "o.zip").exists(), res.stderr
+    assert [ln.split(f"{S1}.txt:")[1] for ln in lines[:-1]] == [
+        "3: NaN value",
+        "2: infinite value",
+        "4: width or height < 0",
+        "5: width or height 0",
+    ]
+    assert lines[-1] == "tosd-track: error: 4 problems, no archive written"
+
+
+def test_pack_counts_lines_before_parsing(tmp_path: Path) -> None:
+    data = _got10k(tmp_path)
+    results = _results(tmp_path / "res", GOT)
+    with (results / f"{S1}.txt").open("a") as f:  # 5 frames, 2 million and 5 lines
+        f.writelines(["1,1,5,5\n"] * 2_000_000)
+    start = time.perf_counter()
+    with pytest.raises(SubmissionError) as exc:
+        pack("got10k", results, tmp_path / "o.zip", data=data)
+    assert time.perf_counter() - start < 30  # stops at line 6: under 1 s, room for a busy machine
+    assert f"{S1}.txt: more than 5 lines for 5 frames, read stopped at line 6" in str(exc.value)
+    # without a dataset the bound is MAX_FRAMES lines; one endless line stops at LINE_BYTES
+    (results / f"{S2}.txt").write_bytes(b"1" * (64 * LINE_BYTES))
+    with pytest.raises(SubmissionError) as exc:
+        pack("got10k", results, tmp_path / "o.zip")
+    problems = exc.value.problems
+    assert f"more than {MAX_FRAMES} lines (more than a test sequence has frames)" in problems[0]
+    assert f"{S2}.txt:1: line longer than {LINE_BYTES} bytes" in problems[1]
+    assert not (tmp_path / "o.zip").exists()
+
+
+def _zeros_entry(z: zipfile.ZipFile, name: str, megabytes: int) -> None:
+    with z.open(name, "w", force_zip64=True) as w:
+        for _ in range(megabytes):
+            w.write(bytes(1 << 20))
+
+
+def _declare_size(archive: Path, member: str, size: int) -> None:
+    """Rewrite the uncompressed size ``member``'s headers declare (local and central)."""
+    raw = bytearray(archive.read_bytes())
+    with zipfile.ZipFile(archive) as z:
+        local = z.getinfo(member).header_offset
+    raw[local + 22 : local + 26] = size.to_bytes(4, "little")
+    at, patched = 0, 0
+    while (at := raw.find(b"PK\x01\x02", at + 1)) > 0:  # central directory entries
+        n = int.from_bytes(raw[at + 28 : at + 30], "little")
+        if raw[at + 46 : at + 46 + n] == member.encode():
+            raw[at + 24 : at + 28] = size.to_bytes(4, "little")
+            patched += 1
+    assert patched == 1
+    archive.write_bytes(bytes(raw))
+
+
+def test_check_bounds_what_it_decompresses(got_archive: tuple[Path, Path], tmp_path: Path) -> None:
+    data, good = got_archive
+    bomb = tmp_path / "bomb.zip"  # 100 MB of zeros in 100 KB
+    with zipfile.ZipFile(good) as g, zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as z:
+        for i in g.infolist():
+            if i.filename != B1:
+                z.writestr(i, g.read(i))
+        _zeros_entry(z, B1, 50)
+        _zeros_entry(z, f"{S1}/{S1}_002.txt", 50)
+    assert bomb.stat().st_size < 1 << 20
+    problems = check_archive("got10k", bomb, data).problems
+    assert len(problems) == 2, problems
+    assert f"{B1}: 52428800 bytes uncompressed, more than 5 lines can take" in problems[0]
+    assert problems[0].endswith("not decompressed")
+    # an entry whose headers lie about its size: never more than its bound is read
+    liar = tmp_path / "liar.zip"
+    with zipfile.ZipFile(good) as g, zipfile.ZipFile(liar, "w", zipfile.ZIP_DEFLATED) as z:
+        for i in g.infolist():
+            z.writestr(i.filename, g.read(i) if i.filename != B1 else b"1,2,3,4\n" * 100_000)
+    _declare_size(liar, B1, 100)
+    (problem,) = check_archive("got10k", liar, data).problems
+    assert f"{B1}: cannot be decompressed (Bad CRC-32" in problem
+    # an archive larger than its sequences' entries can be is not opened
+    big = tmp_path / "big.zip"
+    with zipfile.ZipFile(big, "w", zipfile.ZIP_STORED) as z:
+        z.writestr(B1, np.random.default_rng(0).bytes(3 << 20))
+    (problem,) = check_archive("got10k", big, data).problems
+    assert "more than an archive of 2 sequences can take" in problem
+    # many extra entries: 20 named, the rest counted
+    many = _rewrite(good, tmp_path / "many.zip", {f"x{i}.txt": b"1" for i in range(50)})
+    problems = check_archive("got10k", many, data).problems
+    assert len(problems) == 21 and problems[-1].endswith("and 30 more extra entries")
+    res = run_cli("pack", "got10k", "--check", str(bomb), "--data", str(data))
+    assert (
+        res.returncode == 2 and "Traceback" not in res.stderr and "not decompressed" in res.stderr
+    )

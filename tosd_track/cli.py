@@ -213,10 +213,10 @@ def _pack(args: argparse.Namespace) -> int:
     from .submission import check_archive, pack
 
     if args.check:
-        if args.results or args.archive or not args.data:
+        if args.results or args.archive or args.force or not args.data:
             raise ConfigError(
-                f"pack {args.server} --check ARCHIVE.zip --data DATASET takes no RESULTS or OUT"
-                " and needs --data"
+                f"pack {args.server} --check ARCHIVE.zip --data DATASET takes no RESULTS, OUT"
+                " or --force and needs --data"
             )
         checked = check_archive(args.server, args.check, args.data)
         for problem in checked.problems:
@@ -231,7 +231,7 @@ def _pack(args: argparse.Namespace) -> int:
             f"pack needs RESULTS and OUT.zip: tosd-track pack {args.server} DIR OUT.zip"
         )
     try:
-        packed = pack(args.server, args.results, args.archive, data=args.data)
+        packed = pack(args.server, args.results, args.archive, data=args.data, force=args.force)
     except SubmissionError as exc:
         if len(exc.problems) == 1:
             raise
@@ -495,6 +495,11 @@ def _add_pack(sub: Subparsers) -> None:
     )
     pk.add_argument(
         "--check", metavar="ARCHIVE.zip", help="validate an existing archive against --data"
+    )
+    pk.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing OUT.zip that tosd-track pack did not write (never an input)",
     )
     pk.set_defaults(func=_pack)
 
