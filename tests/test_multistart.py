@@ -11,6 +11,8 @@ workspace on the VOT2020-like copy of ``../shared/data/vot`` made by
 from __future__ import annotations
 
 import json
+import math
+import struct
 from pathlib import Path
 
 import cv2
@@ -29,8 +31,12 @@ from tosd_track.metrics.multistart import (
     run_frames,
 )
 from tosd_track.multistart_run import run_multistart, write_multistart_runs
-from tosd_track.region_list import RegionList
-from tosd_track.results.multistart import read_multistart_runs, write_multistart_run
+from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+from tosd_track.results.multistart import (
+    read_multistart_runs,
+    read_region_file,
+    write_multistart_run,
+)
 from tosd_track.tracker import TrackResult
 
 from .conftest import run_cli, shared_path
@@ -244,3 +250,52 @@ def test_multistart_results_scored_as_supervised_say_so(vot2020_like: Path, tmp_
     assert done.returncode == 2
     assert "a multistart (VOT2020+) run, not a supervised one" in done.stderr
     assert "--stack vot2020/shortterm" in done.stderr and "Traceback" not in done.stderr
+
+
+def _rectangles_bin(rows: list[tuple[float, float, float, float]]) -> bytes:
+    """A binary trajectory: the initialisation code, then one rectangle a frame."""
+    head = struct.pack("<hI", 1, len(rows) + 1) + struct.pack("<BI", 0, 1)
+    return head + b"".join(struct.pack("<Bffff", 1, *r) for r in rows)
+
+
+def test_non_finite_regions_read_alike_in_bin_and_txt(tmp_path: Path) -> None:
+    """NaN: unknown (code 0) in both forms, as the toolkit's text reader reads it; infinity:
+    an error naming the frame or line (issue 28, 7)."""
+    rows = [(10.0, 10.0, 20.0, 20.0), (math.nan, 10.0, 20.0, 20.0), (1e30, 1e30, 1e30, 1e30)]
+    (tmp_path / "a.bin").write_bytes(_rectangles_bin(rows))
+    (tmp_path / "a.txt").write_text("1\n" + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    b, t = read_region_file(tmp_path / "a.bin"), read_region_file(tmp_path / "a.txt")
+    assert b.kinds.tolist() == t.kinds.tolist() == [SPECIAL, RECTANGLE, SPECIAL, RECTANGLE]
+    assert b.codes.tolist() == t.codes.tolist() == [1, 0, 0, 0]
+    np.testing.assert_allclose(b.params, t.params, rtol=1e-6)
+    (tmp_path / "b.bin").write_bytes(_rectangles_bin([rows[0], (1.0, 2.0, math.inf, 4.0)]))
+    (tmp_path / "b.txt").write_text("1\n10,10,20,20\n1,2,-inf,4\n")
+    with pytest.raises(ResultFormatError, match=r"b\.bin: frame 3: infinite coordinate"):
+        read_region_file(tmp_path / "b.bin")
+    with pytest.raises(ResultFormatError, match=r"b\.txt:3: infinite value in '1,2,-inf,4'"):
+        read_region_file(tmp_path / "b.txt")
+
+
+def test_score_stack_on_non_finite_bin_rectangles(tmp_path: Path) -> None:
+    make_vot2020_like(shared_path("vot"), tmp_path / "data", sequences=["ball1"])
+    good = (10.0, 10.0, 20.0, 20.0)
+    reports = {}
+    for name, bad in (("nan", math.nan), ("inf", math.inf), ("txt", math.nan)):
+        run = tmp_path / name / "t" / "unsupervised" / "ball1"
+        run.mkdir(parents=True)
+        rows = [good] * 50 + [(bad, 10.0, 20.0, 20.0)] + [good] * 53
+        if name == "txt":
+            text = "1\n" + "".join(",".join(map(str, r)) + "\n" for r in rows)
+            (run / "ball1_001.txt").write_text(text)
+        else:
+            (run / "ball1_001.bin").write_bytes(_rectangles_bin(rows))
+        args = ["score", "vot", "--stack", "vot2020/shortterm", "--results", str(tmp_path / name)]
+        done = run_cli(*args, "--data", str(tmp_path / "data"), "--out", str(tmp_path / f"o{name}"))
+        assert "Traceback" not in done.stderr, done.stderr
+        if name == "inf":
+            assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+            assert "ball1_001.bin: frame 52: infinite coordinate in a rectangle" in done.stderr
+        else:
+            assert done.returncode == 0, done.stderr
+            reports[name] = json.loads((tmp_path / f"o{name}" / "report.json").read_text())
+    assert reports["nan"]["trackers"] == reports["txt"]["trackers"]

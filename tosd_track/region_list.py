@@ -7,7 +7,10 @@ types it: ``SPECIAL`` (a code: 0 unknown, 1 initialisation, 2 failure), ``RECTAN
 
 Text files (``groundtruth.txt``, ``<seq>_<n>.txt``) hold one region per line: one number (a
 code), 4 (rectangle; any NaN makes the frame unknown), an even number >= 6 (polygon; NaN: unknown)
-or ``m<x>,<y>,<w>,<h>,<rle...>`` (mask). Binary trajectories (``.bin``) are ``<hI`` (version 1,
+or ``m<x>,<y>,<w>,<h>,<rle...>`` (mask). Both forms read a rectangle or polygon holding a NaN as
+unknown (code 0, the toolkit's ``parse_region``; its binary reader keeps the NaN, which its
+rasteriser then turns into undefined integers), and one holding an infinity as an error naming
+the line or frame. Binary trajectories (``.bin``) are ``<hI`` (version 1,
 length) and per frame a type byte, then ``<I`` (code), ``<ffff`` (rectangle), ``<H`` n and 2n
 ``<f`` (polygon) or ``<hhHHH`` x, y, w, h, n and n ``<H`` runs (mask). The writers give the
 toolkit's bytes.
@@ -222,6 +225,8 @@ def _parse_line(line: str, error: type[TosdError], where: str) -> int | FloatArr
     if len(values) == 4 or (len(values) >= 6 and len(values) % 2 == 0):
         if any(math.isnan(v) for v in values):
             return 0  # the toolkit reads a region with a NaN as unknown
+        if any(math.isinf(v) for v in values):
+            raise error(f"{where}: infinite value in {text[:60]!r}")
         return np.array(values, dtype=np.float64)
     raise error(f"{where}: expected 1, 4 or an even number >= 6 of values, got {len(values)}")
 
@@ -405,6 +410,11 @@ def read_region_binary(
     width = max([4] + [len(v) for _, v in shapes])
     params = np.full((length, width), np.nan)
     for i, v in shapes:
+        if any(math.isnan(c) for c in v):
+            continue  # unknown (code 0), as the text reader (the toolkit's parse_region) reads it
+        if any(math.isinf(c) for c in v):
+            what = "rectangle" if len(v) == 4 else "polygon"
+            raise error(f"{source}: frame {i + 1}: infinite coordinate in a {what}")
         kinds[i] = RECTANGLE if len(v) == 4 else POLYGON
         params[i, : len(v)] = v
     if not frames:
