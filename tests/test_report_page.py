@@ -24,7 +24,7 @@ from tosd_track.html_report import render_html_report, worst_frames
 from tosd_track.protocols import OnePass
 from tosd_track.report import write_report
 
-from .conftest import write_otb_sequence
+from .conftest import run_cli, write_otb_sequence
 
 CHROMIUM = Path("/usr/bin/chromium")
 # a tracker folder name that HTML must escape
@@ -275,3 +275,45 @@ def test_page_in_headless_chromium(tmp_path: Path) -> None:
             if "CONSOLE" in line or "Uncaught" in line or "Content Security Policy" in line
         ]
         assert not console, console
+
+
+@pytest.mark.parametrize("line", ["1e308,1e308,1e308,1e308", "1e10,1e10,10,10", "-1e300,5,1e300,9"])
+def test_huge_boxes_never_break_the_page(tmp_path: Path, line: str) -> None:
+    """Issue 28, 8: boxes far outside the frame are drawn clipped (OpenCV takes 32-bit
+    coordinates); the command exits 0 with the whole report."""
+    data, results = _otb(tmp_path)
+    n = len((results / "good" / "A.txt").read_text().splitlines())
+    first = (results / "good" / "A.txt").read_text().splitlines()[0]
+    (results / "good" / "A.txt").write_text(first + "\n" + f"{line}\n" * (n - 1))
+    out = tmp_path / "o"
+    done = run_cli(
+        "score", "otb", "--results", str(results), "--data", str(data), "--out", str(out)
+    )
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    page = _parse((out / "report.html").read_text(encoding="utf-8"))
+    assert len([s for s in page.images if s.startswith("data:image/jpeg;base64,")]) == 6
+
+
+def test_report_files_are_replaced_together_or_not_at_all(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data, results = _otb(tmp_path)
+    out = tmp_path / "out"
+    score("otb", results, data=data, out=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert {"report.json", "report.md", "report.html", "success.png"} <= set(before)
+    shutil.rmtree(results / ODD)  # a different report...
+
+    def broken(*args: object, **kwargs: object) -> str:
+        raise RuntimeError("the page failed")
+
+    monkeypatch.setattr("tosd_track.html_report.render_html_report", broken)
+    with pytest.raises(RuntimeError, match="the page failed"):  # ...whose page fails last
+        score("otb", results, data=data, out=out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched or left
+    monkeypatch.undo()
+    paths = write_report(score("otb", results, data=data), out, OnePass(), plots=True)
+    assert all(p.parent == out and p.is_file() for p in paths)
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert all(after[n] != before[n] for n in ("report.json", "report.md", "report.html"))
+    assert not [p for p in out.iterdir() if p.name.startswith(".report.")]

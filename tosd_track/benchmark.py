@@ -35,7 +35,7 @@ from .pool import WorkerDied, WorkerPool
 from .progress import FRAMES, Progress, attach_frame_counter
 from .protocols import EvalProtocol, Kind, protocol_for
 from .registry import validate_tracker_name
-from .report import build_report, write_report
+from .report import build_report, replaced_together, write_report
 from .results.otb import atomic_write_text
 from .runner import INIT_RULES, InitRule
 from .scoring import frames_per_second
@@ -432,8 +432,9 @@ def _run_stack(cfg: BenchConfig, executor: Executor | None, say: Any) -> dict[st
             loaded=sequences,  # read once, above
             allow_empty=True,
         )
-        atomic_write_text(cfg.out / "report.json", json.dumps(report, indent=1) + "\n")
-        write_stack_plots(report, cfg.out)
+        with replaced_together(cfg.out) as staged:  # the report and its plots, all or none
+            atomic_write_text(staged / "report.json", json.dumps(report, indent=1) + "\n")
+            write_stack_plots(report, staged)
         return report
 
 

@@ -185,10 +185,17 @@ def _thumbnail(
     scale = THUMB_WIDTH / w
     small = cv2.resize(img, (THUMB_WIDTH, max(1, round(h * scale))), interpolation=cv2.INTER_AREA)
 
+    th, tw = small.shape[:2]
+
     def draw(box: NDArray[np.float64], bgr: tuple[int, int, int]) -> None:
         if len(box) == 4 and np.isfinite(box).all():
-            x, y, bw, bh = (float(v) * scale for v in box)
-            p0, p1 = (round(x), round(y)), (round(x + bw), round(y + bh))
+            x, y, bw, bh = (float(v) for v in box)
+            with np.errstate(over="ignore", invalid="ignore"):  # 1e308 + 1e308: inf, clipped
+                corners = np.array([x, y, x + bw, y + bh]) * scale
+            # a huge or far box is drawn clipped to just outside the thumbnail (OpenCV takes
+            # 32-bit coordinates); one wholly outside it then draws nothing visible
+            x0, y0, x1, y1 = np.clip(corners, -2, [tw + 1, th + 1, tw + 1, th + 1])
+            p0, p1 = (round(x0), round(y0)), (round(x1), round(y1))
             cv2.rectangle(small, p0, p1, bgr, 1, cv2.LINE_AA)
 
     draw(seq.boxes[frame], (255, 255, 255))

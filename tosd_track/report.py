@@ -26,9 +26,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
 import statistics
-from collections.abc import Mapping
+import tempfile
+from collections.abc import Iterator, Mapping
 from collections.abc import Sequence as Seq
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -44,6 +48,7 @@ __all__ = [
     "REPORT_VERSION",
     "build_report",
     "ope_table",
+    "replaced_together",
     "vot_table",
     "write_report",
 ]
@@ -247,6 +252,27 @@ class ReportFormat(Protocol):
     def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]: ...
 
 
+@contextmanager
+def replaced_together(out: Path) -> Iterator[Path]:
+    """A temporary folder inside ``out`` to write a set of files into: when the block ends
+    without an error, each is renamed over its namesake in ``out`` (``report.json`` last, so
+    that its presence means the set is whole); on an error the folder is removed and nothing in
+    ``out`` is touched. Files of ``out`` the set does not hold are left as they are."""
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out, prefix=".report.", suffix=".tmp"))
+    try:
+        yield tmp
+        made = sorted(
+            (p for p in tmp.rglob("*") if p.is_file()), key=lambda p: (p.name == "report.json", p)
+        )
+        for p in made:
+            dest = out / p.relative_to(tmp)
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(p, dest)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def write_report(
     report: Mapping[str, Any],
     out_dir: str | Path,
@@ -256,24 +282,24 @@ def write_report(
     results: Mapping[str, str | Path] | None = None,
 ) -> list[Path]:
     """Write ``report.json``, ``report.md``, ``protocol``'s plots and the page ``report.html``
-    into ``out_dir``; returns the paths.
+    into ``out_dir``, all or none (:func:`replaced_together`); returns the paths.
 
     The page (:mod:`tosd_track.html_report`) shows thumbnails of the trackers' worst frames
     when given the ``sequences`` and ``results`` (tracker name -> its result folder)."""
     from .html_report import write_html_report
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "report.json", out / "report.md"]
-    atomic_write_text(paths[0], json.dumps(report, indent=2, allow_nan=False) + "\n")
-    table = protocol.table(report)
-    warn = "".join(f"- {w}\n" for w in report["warnings"])
-    atomic_write_text(
-        paths[1],
-        f"# {report['dataset']['name']} ({report['kind']}, {report['convention']})\n\n"
-        f"{table}\n" + (f"\n## Warnings\n\n{warn}" if warn else ""),
-    )
-    if plots and report["trackers"]:
-        paths += protocol.plot(report, out)
-    paths.append(write_html_report(report, out, protocol, sequences, results))
-    return paths
+    with replaced_together(out) as tmp:
+        paths = [tmp / "report.json", tmp / "report.md"]
+        atomic_write_text(paths[0], json.dumps(report, indent=2, allow_nan=False) + "\n")
+        table = protocol.table(report)
+        warn = "".join(f"- {w}\n" for w in report["warnings"])
+        atomic_write_text(
+            paths[1],
+            f"# {report['dataset']['name']} ({report['kind']}, {report['convention']})\n\n"
+            f"{table}\n" + (f"\n## Warnings\n\n{warn}" if warn else ""),
+        )
+        if plots and report["trackers"]:
+            paths += protocol.plot(report, tmp)
+        paths.append(write_html_report(report, tmp, protocol, sequences, results))
+    return [out / p.relative_to(tmp) for p in paths]

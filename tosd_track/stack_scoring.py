@@ -43,6 +43,7 @@ from .metrics.redetection import average_redetection, sequence_redetection
 from .metrics.unsupervised import average_accuracy, sequence_accuracy
 from .outputs import output_folder
 from .region_list import RegionList
+from .report import replaced_together
 from .results.longterm import read_longterm_runs
 from .results.multistart import read_multistart_runs, read_repetitions
 from .results.otb import atomic_write_text
@@ -362,9 +363,9 @@ def score_stack(
         )
         raise ResultFormatError(f"{results}: nothing could be scored on {stack}: {why}")
     if out is not None:
-        with output_folder(out) as folder_out:
-            atomic_write_text(folder_out / "report.json", json.dumps(report, indent=1) + "\n")
-            write_stack_plots(report, folder_out)
+        with output_folder(out) as folder_out, replaced_together(folder_out) as staged:
+            atomic_write_text(staged / "report.json", json.dumps(report, indent=1) + "\n")
+            write_stack_plots(report, staged)
     return report
 
 
