@@ -3,16 +3,19 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import struct
 import tempfile
 import time
 import warnings
+import zipfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -21,8 +24,12 @@ from tosd_track.benchmark import BenchConfig
 from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_otb_sequence, load_pysot_json, load_vot_sequence
 from tosd_track.errors import TosdError
+from tosd_track.metrics.mask_raster import toolkit_overlaps
+from tosd_track.region_list import RegionList
 from tosd_track.results import read_otb_result, read_vot_result
+from tosd_track.results.multistart import read_region_file
 from tosd_track.results.otb import read_times
+from tosd_track.submission import check_archive
 
 from .conftest import write_images
 
@@ -118,6 +125,127 @@ trajectory = st.tuples(st.integers(-5, 5), st.integers(0, 20), st.lists(frame, m
 def test_vot_result_binary(work: Path, data: bytes) -> None:
     path = _write(work / "seq_001.bin", data)
     _accepts(lambda: read_vot_result(path))
+
+
+# the toolkit's binary trajectories (multistart and unsupervised runs): every region type,
+# float32 extremes, masks of any size and run-length code, counts that lie, unknown types
+mask_frame = st.tuples(
+    st.integers(-(2**15), 2**15 - 1),
+    st.integers(-(2**15), 2**15 - 1),
+    st.integers(0, 2**16 - 1),
+    st.integers(0, 2**16 - 1),
+    st.lists(st.integers(0, 2**16 - 1), max_size=8),
+    st.one_of(st.none(), st.integers(0, 2**16 - 1)),
+).map(
+    lambda t: struct.pack(
+        f"<BhhHHH{len(t[4])}H", 3, *t[:4], len(t[4]) if t[5] is None else t[5], *t[4]
+    )
+)
+region_frame = st.one_of(
+    frame,
+    mask_frame,
+    st.lists(st.floats(width=32), min_size=6, max_size=12).map(
+        lambda v: struct.pack(f"<BH{len(v) // 2 * 2}f", 2, len(v) // 2, *v[: len(v) // 2 * 2])
+    ),
+    st.integers(4, 255).map(lambda k: bytes([k])),
+)
+region_trajectory = st.tuples(
+    st.one_of(st.none(), st.integers(0, 2**32 - 1)), st.lists(region_frame, max_size=8)
+).map(lambda t: struct.pack("<hI", 1, len(t[1]) if t[0] is None else t[0]) + b"".join(t[1]))
+
+
+def _read_and_score(path: Path) -> None:
+    """Read a trajectory file as ``score vot --stack`` does and count its overlaps against a
+    rectangle ground truth in a 32x24 image: each in [0, 1] (or NaN)."""
+    regions = read_region_file(path)
+    truth = RegionList.build([np.array([4.0, 4.0, 10.0, 8.0])] * len(regions))
+    overlaps = toolkit_overlaps(regions, truth, (32, 24))
+    assert overlaps.shape == (len(regions),)
+    assert (np.isnan(overlaps) | ((overlaps >= 0) & (overlaps <= 1))).all(), overlaps
+
+
+@FUZZ
+@given(data=st.one_of(region_trajectory, st.binary(max_size=120)))
+def test_region_binary_read_and_scored(work: Path, data: bytes) -> None:
+    _accepts(lambda: _read_and_score(_write(work / "seq_00000000.bin", data)))
+
+
+mask_line = st.lists(st.integers(-3, 40).map(str), min_size=4, max_size=9).map(
+    lambda vs: "m" + ",".join(vs)
+)
+
+
+@FUZZ
+@given(data=st.lists(st.one_of(region_line, mask_line), max_size=6).map("\n".join))
+def test_region_text_read_and_scored(work: Path, data: str) -> None:
+    _accepts(lambda: _read_and_score(_write(work / "seq_00000000.txt", data)))
+
+
+# submission archives for `pack --check`: entries under the names the server expects and others,
+# bodies of numeric text, every compression, and bytes of the zip changed anywhere
+SEQ = "GOT-10k_Test_000001"
+ENTRY_NAMES = [f"{SEQ}/{SEQ}_00{k}.txt" for k in (1, 2, 3)] + [
+    f"{SEQ}/{SEQ}_time.txt",
+    f"{SEQ}.txt",
+    f"t/{SEQ}/{SEQ}_001.txt",
+    f"{SEQ}/",
+]
+GOOD_BOXES = b"1,2,3,4\n1.5,2,3,4\n1,2,3,4.25\n"
+entry_body = st.one_of(
+    st.just(GOOD_BOXES),
+    st.just(b"0.01\n0.02\n0.5\n"),
+    any_text.map(lambda t: t.encode("utf-8", "surrogatepass")),
+    st.binary(max_size=80),
+)
+entry_name = st.one_of(
+    st.sampled_from(ENTRY_NAMES),
+    st.text(
+        st.characters(exclude_categories=["Cs"], exclude_characters="\x00"), min_size=1, max_size=8
+    ),
+)
+COMPRESSIONS = [zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED, zipfile.ZIP_BZIP2, zipfile.ZIP_LZMA]
+
+
+def _zip_bytes(
+    entries: dict[str, bytes], compression: int, changes: list[tuple[int, int]]
+) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression) as z:
+        for name, body in entries.items():
+            z.writestr(name, body)
+    raw = bytearray(buf.getvalue())
+    for at, value in changes:
+        raw[at % len(raw)] = value
+    return bytes(raw)
+
+
+archive_bytes = st.builds(
+    _zip_bytes,
+    st.dictionaries(entry_name, entry_body, max_size=6),
+    st.sampled_from(COMPRESSIONS),
+    st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=3),
+)
+
+
+@pytest.fixture(scope="module")
+def got_test(work: Path) -> Path:
+    seq = work / "got" / SEQ
+    write_images(seq, range(1, 4), digits=8)
+    (seq / "groundtruth.txt").write_text("1,2,3,4\n")
+    (work / "got" / "list.txt").write_text(f"{SEQ}\n")
+    return work / "got"
+
+
+@FUZZ
+@given(data=st.one_of(archive_bytes, st.binary(max_size=200)))
+def test_submission_archive_check(work: Path, got_test: Path, data: bytes) -> None:
+    path = _write(work / "sub.zip", data)
+
+    def check() -> None:
+        result = check_archive("got10k", path, got_test)
+        assert all("\n" not in p and p.startswith(f"{path}: ") for p in result.problems)
+
+    _accepts(check)
 
 
 json_value = st.recursive(

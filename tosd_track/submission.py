@@ -21,6 +21,7 @@ layouts kept here so that this module depends on no dataset reader.
 from __future__ import annotations
 
 import io
+import lzma
 import os
 import re
 import zipfile
@@ -393,13 +394,28 @@ def _time_problems(text: _Text, member: str, frames: int | None) -> list[str]:
 # ---------------------------------------------------------------------------------- check
 
 
+#: what zipfile and its decompressors raise on a corrupt, encrypted or unsupported entry
+_UNREADABLE = (
+    zipfile.BadZipFile,
+    zipfile.LargeZipFile,
+    zlib.error,
+    lzma.LZMAError,
+    NotImplementedError,
+    RuntimeError,
+    OSError,
+    EOFError,
+    ValueError,
+)
+
+
 class _Archive:
     """The file entries of an open zip archive, each read with a bound: its declared size is
     checked before anything is decompressed, and what is decompressed is capped the same."""
 
     def __init__(self, z: zipfile.ZipFile) -> None:
         self.z = z
-        self.infos = {i.filename: i for i in z.infolist() if not i.is_dir()}
+        # not ZipInfo.is_dir: a name that starts with a NUL byte reads as "" and breaks it
+        self.infos = {i.filename: i for i in z.infolist() if not i.filename.endswith("/")}
 
     def read(self, member: str, frames: int) -> _Text:
         info = self.infos[member]
@@ -415,7 +431,7 @@ class _Archive:
                 return _stream_lines(_Capped(stream, cap, member), member, frames)
         except _TooBig as exc:
             return _Text([], str(exc))
-        except (zipfile.BadZipFile, zlib.error, NotImplementedError, RuntimeError, OSError) as exc:
+        except _UNREADABLE as exc:
             return _Text([], f"{member}: cannot be decompressed ({exc})")
 
 
@@ -483,8 +499,14 @@ def _archive_bound(server: Server, seqs: list[SubmissionSequence]) -> int:
     return sum(per * (entry_cap(s.frames) + 1024) for s in seqs) + (1 << 20)
 
 
+def _name(member: str) -> str:
+    """An entry's name as a problem line shows it: quoted when empty or not printable (a line
+    break in a name must not break the one-line rule)."""
+    return member if member.isprintable() and member else repr(member)
+
+
 def _extras(names: list[str]) -> list[str]:
-    shown = [f"{n}: extra entry (no test sequence has it)" for n in names[:_EXTRAS_SHOWN]]
+    shown = [f"{_name(n)}: extra entry (no test sequence has it)" for n in names[:_EXTRAS_SHOWN]]
     if len(names) > _EXTRAS_SHOWN:
         shown.append(f"and {len(names) - _EXTRAS_SHOWN} more extra entries")
     return shown
@@ -523,14 +545,15 @@ def check_archive(server: str, archive: str | Path, data: str | Path) -> CheckRe
             entries = _Archive(z)
             nested = _nested(entries.infos, [_box_member(server, s.name) for s in seqs])
             if nested is not None:
+                folder = _name(nested + "/")
                 return result(
                     [
-                        f"every entry sits in the folder {nested}/: the server expects them at the root"
+                        f"every entry sits in the folder {folder}: the server expects them at the root"
                     ]
                 )
             seen: set[str] = set()
             problems = [p for s in seqs for p in _sequence_problems(server, entries, s, seen)]
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
+    except _UNREADABLE as exc:
         if isinstance(exc, TosdError):
             raise
         return CheckResult(
@@ -633,7 +656,7 @@ def _is_ours(path: Path) -> bool:
     try:
         with zipfile.ZipFile(path) as z:
             return z.comment.startswith(PACK_MARK)
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError):
+    except _UNREADABLE:
         return False
 
 
