@@ -410,3 +410,11 @@ def test_check_bounds_what_it_decompresses(got_archive: tuple[Path, Path], tmp_p
     assert (
         res.returncode == 2 and "Traceback" not in res.stderr and "not decompressed" in res.stderr
     )
+
+
+def test_pack_refuses_an_empty_result(tmp_path: Path) -> None:
+    results = _results(tmp_path / "res", TN, times=False)
+    (results / f"{TN[0][0]}.txt").write_text("\n\n")
+    with pytest.raises(SubmissionError, match=r"-3TIfnTSM6c_2\.txt: result file is empty"):
+        pack("trackingnet", results, tmp_path / "tn.zip")
+    assert not (tmp_path / "tn.zip").exists()

@@ -123,7 +123,7 @@ def _count_images(folder: Path) -> int:
 def _first_box(path: Path) -> tuple[float, float, float, float]:
     try:
         with path.open(encoding="utf-8-sig") as f:
-            line = f.readline().strip()
+            line = f.readline(LINE_BYTES).strip()  # the first box only: a bounded read
     except OSError as exc:
         raise DatasetError(f"{path}: cannot read ({exc.strerror or exc})") from None
     try:
@@ -626,6 +626,8 @@ def _read_sequence(
     first = seq.first_box if seq is not None else None
     decimals = _DECIMALS[server]
     text = _read_file(path, seq.frames if seq is not None else None)
+    if text.problem is None and not text.lines:
+        return [], [f"{path}: result file is empty"]
     count = seq.frames if seq is not None else None
     if seq is None and text.problem is None:
         count = len(text.lines)  # without a dataset the boxes give the frame count
