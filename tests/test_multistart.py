@@ -32,6 +32,7 @@ from tosd_track.metrics.multistart import (
 )
 from tosd_track.multistart_run import run_multistart, write_multistart_runs
 from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+from tosd_track.results import read_vot_result
 from tosd_track.results.multistart import (
     read_multistart_runs,
     read_region_file,
@@ -299,3 +300,20 @@ def test_score_stack_on_non_finite_bin_rectangles(tmp_path: Path) -> None:
             assert done.returncode == 0, done.stderr
             reports[name] = json.loads((tmp_path / f"o{name}" / "report.json").read_text())
     assert reports["nan"]["trackers"] == reports["txt"]["trackers"]
+
+
+def test_supervised_runs_refuse_an_infinity_in_bin_as_in_txt(tmp_path: Path) -> None:
+    """``score vot`` (supervised): a .bin infinity was scored while the same .txt row was
+    refused; both are refused now, naming the frame or line; NaN reads alike in both."""
+    rows = [(10.0, 10.0, 20.0, 20.0), (math.inf, 10.0, 20.0, 20.0)]
+    (tmp_path / "s_001.bin").write_bytes(_rectangles_bin(rows))
+    (tmp_path / "s_001.txt").write_text("1\n10,10,20,20\ninf,10,20,20\n")
+    with pytest.raises(ResultFormatError, match=r"s_001\.bin: frame 3: infinite coordinate"):
+        read_vot_result(tmp_path / "s_001.bin")
+    with pytest.raises(ResultFormatError, match=r"s_001\.txt:3: infinite value"):
+        read_vot_result(tmp_path / "s_001.txt")
+    (tmp_path / "n_001.bin").write_bytes(_rectangles_bin([rows[0], (math.nan, 1.0, 2.0, 3.0)]))
+    (tmp_path / "n_001.txt").write_text("1\n10,10,20,20\nnan,1,2,3\n")
+    b, t = read_vot_result(tmp_path / "n_001.bin"), read_vot_result(tmp_path / "n_001.txt")
+    np.testing.assert_array_equal(b.codes, t.codes)
+    np.testing.assert_array_equal(b.regions, t.regions)

@@ -106,6 +106,9 @@ def _read_binary(path: Path) -> Trajectory:
     for i, r in enumerate(rows, 1):
         if len(r) == 1 and r[0] not in (0.0, 1.0, 2.0):
             raise ResultFormatError(f"{path}: frame {i}: code must be 0, 1 or 2, got {r[0]:g}")
+        if np.isinf(r).any():  # as the text reader refuses an infinity (NaN is read alike)
+            what = "rectangle" if len(r) == 4 else "polygon"
+            raise ResultFormatError(f"{path}: frame {i}: infinite coordinate in a {what}")
     return Trajectory.from_rows(rows)
 
 
