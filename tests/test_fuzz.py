@@ -374,11 +374,14 @@ def _megabyte(line: str) -> str:
         ("nested json", "[" * (MB // 2) + "]" * (MB // 2), load_pysot_json),
     ],
 )
-def test_one_megabyte_in_under_two_seconds(
+def test_one_megabyte_in_linear_time(
     work: Path, name: str, text: str, read: Callable[[Path], Any]
 ) -> None:
     path = _write(work / f"big_{read.__name__}.txt", text)
     assert path.stat().st_size >= MB // 2
     start = time.perf_counter()
     _accepts(lambda: read(path))
-    assert time.perf_counter() - start < 2.0, name
+    # about 0.3-1 s alone; 2 s failed with the load at 10 on 2 cores (vot result: 2.4 s). A
+    # reader quadratic in the lines would take minutes: 15 s tells one apart with room.
+    took = time.perf_counter() - start
+    assert took < 15.0, f"{name}: {took:.1f} s for 1 MB"
