@@ -281,12 +281,14 @@ def test_pack_never_replaces_an_input_or_a_file_it_did_not_write(tmp_path: Path)
     box, times = results / f"{S1}.txt", results / "times" / f"{S1}_time.txt"
     before = {p: p.read_bytes() for p in (box, times)}
     (tmp_path / "link.txt").hardlink_to(box)  # another name of an input
-    for out in (box, times, tmp_path / "link.txt"):
+    gt = data / S1 / "groundtruth.txt"
+    before[gt] = gt.read_bytes()
+    for out in (box, times, tmp_path / "link.txt", gt, data / "list.txt"):
         for force in ((), ("--force",)):
             res = run_cli("pack", "got10k", str(results), str(out), "--data", str(data), *force)
             assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
-            assert "is one of the results being packed" in res.stderr
-    assert {p: p.read_bytes() for p in (box, times)} == before
+            assert "is one of the files pack reads" in res.stderr
+    assert {p: p.read_bytes() for p in (box, times, gt)} == before
     # the user's own file: refused, kept; --force replaces it
     mine = tmp_path / "mine.zip"
     mine.write_text("my notes\n")

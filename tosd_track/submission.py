@@ -697,7 +697,7 @@ def _check_out(out: Path, inputs: Iterable[Path], force: bool) -> None:
         except OSError:
             continue
         if (q.st_dev, q.st_ino) == (st.st_dev, st.st_ino):
-            raise OutputError(f"{out}: is one of the results being packed ({p}): not replaced")
+            raise OutputError(f"{out}: is one of the files pack reads ({p}): not replaced")
     if not force and not _is_ours(out):
         raise OutputError(
             f"{out}: exists and is not an archive tosd-track pack wrote: not replaced"
