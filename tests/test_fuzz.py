@@ -175,8 +175,14 @@ mask_line = st.lists(st.integers(-3, 40).map(str), min_size=4, max_size=9).map(
 )
 
 
+# rectangles and polygons of any floats (NaN, infinities, 1e308), the shapes scoring meets
+shape_line = st.lists(st.floats(), min_size=4, max_size=8).map(
+    lambda v: ",".join(map(str, v[: 4 if len(v) < 6 else len(v) // 2 * 2]))
+)
+
+
 @FUZZ
-@given(data=st.lists(st.one_of(region_line, mask_line), max_size=6).map("\n".join))
+@given(data=st.lists(st.one_of(region_line, mask_line, shape_line), max_size=6).map("\n".join))
 def test_region_text_read_and_scored(work: Path, data: str) -> None:
     _accepts(lambda: _read_and_score(_write(work / "seq_00000000.txt", data)))
 

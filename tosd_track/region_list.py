@@ -221,6 +221,8 @@ def _parse_line(line: str, error: type[TosdError], where: str) -> int | FloatArr
     if len(values) == 1:
         if not math.isfinite(values[0]):
             return 0
+        if not 0 <= values[0] < 2**32:  # what the binary form (<I) holds
+            raise error(f"{where}: code {text[:30]!r} out of range (0 to {2**32 - 1})")
         return int(values[0])
     if len(values) == 4 or (len(values) >= 6 and len(values) % 2 == 0):
         if any(math.isnan(v) for v in values):
