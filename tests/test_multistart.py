@@ -38,6 +38,7 @@ from tosd_track.results.multistart import (
     read_region_file,
     write_multistart_run,
 )
+from tosd_track.stack_scoring import score_stack
 from tosd_track.tracker import TrackResult
 
 from .conftest import run_cli, shared_path
@@ -317,3 +318,24 @@ def test_supervised_runs_refuse_an_infinity_in_bin_as_in_txt(tmp_path: Path) -> 
     b, t = read_vot_result(tmp_path / "n_001.bin"), read_vot_result(tmp_path / "n_001.txt")
     np.testing.assert_array_equal(b.codes, t.codes)
     np.testing.assert_array_equal(b.regions, t.regions)
+
+
+def test_stack_report_and_plots_replaced_together(
+    vot2020_like: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A stack report whose plots fail leaves the previous report.json and plots as they were
+    (issue 28, 8: the report's files are replaced together or not at all)."""
+    write_runs(vot2020_like, tmp_path / "results")
+    out = tmp_path / "out"
+    score_stack("vot2020/shortterm", tmp_path / "results", vot2020_like, out=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert "report.json" in before and any(n.endswith(".png") for n in before)
+    write_runs(vot2020_like, tmp_path / "results", seed=8)  # other figures
+
+    def broken(*args: object, **kwargs: object) -> list[Path]:
+        raise RuntimeError("a plot failed")
+
+    monkeypatch.setattr("tosd_track.stack_scoring.write_stack_plots", broken)
+    with pytest.raises(RuntimeError, match="a plot failed"):
+        score_stack("vot2020/shortterm", tmp_path / "results", vot2020_like, out=out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
