@@ -18,6 +18,7 @@ import cv2
 
 from tosd_track.benchmark import BenchConfig, run_benchmark
 from tosd_track.errors import TosdError
+from tosd_track.report import report_table
 
 SHARED_OTB = Path(__file__).resolve().parents[1].parent / "shared/data/otb"
 
@@ -66,9 +67,10 @@ def main() -> None:
             report = run_benchmark(cfg, log=lambda message: None)
         except TosdError as exc:  # an unknown tracker, a missing folder...: one line
             raise SystemExit(f"error: {exc}") from None
-    print(cfg.protocol.table(report, per_sequence=True))
+    print(report_table(report, per_sequence=True))
     for name, t in report["trackers"].items():
-        print(f"{name}: success AUC {t['sr']:.3f} over {t['sequences_scored']} sequence(s)")
+        ope = t["onepass"]  # the one-pass stack's experiment
+        print(f"{name}: success AUC {ope['sr']:.3f} over {ope['sequences_scored']} sequence(s)")
     print(f"report: {cfg.out / 'report.json'}")
 
 

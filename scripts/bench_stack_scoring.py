@@ -304,8 +304,7 @@ def trackers_ini(ws: Path, n_trackers: int) -> None:
 _INPROCESS = """
 import json, sys, time, warnings
 warnings.simplefilter("ignore")
-from tosd_track.stack_scoring import score_stack
-from tosd_track.evaluate import score
+from tosd_track.evaluate import score, score_stack
 stack, results, data, out, repeats = sys.argv[1:6]
 def run():
     if stack == "vot2018":
@@ -399,6 +398,7 @@ def difference(
             note("figures", f["thresholds"], [_finite(v) for v in thresholds])
             note("figures", f["f_curve"], fc[i][0])
         else:
+            ours = ours["baseline"]
             ar, eao, curve = res["baseline"]["results"]
             note("figures", [ours["accuracy"], ours["failures_per_sequence"]], ar[i][:2])
             # the toolkit's supervised EAO curve holds float32 values
@@ -437,7 +437,7 @@ def headline(stack: str, report: dict[str, Any]) -> str:
         return f"baseline EAO {t0['baseline']['eao']:.4f}, A {t0['baseline']['accuracy']:.4f}"
     if stack == LT:
         return f"F {t0['longterm']['f']:.4f}"
-    return f"EAO {t0['eao']:.4f}, A {t0['accuracy']:.4f}"
+    return f"EAO {t0['baseline']['eao']:.4f}, A {t0['baseline']['accuracy']:.4f}"
 
 
 def main() -> None:

@@ -18,6 +18,7 @@ import pytest
 
 from tosd_track.datasets.textio import read_lines
 from tosd_track.errors import ConfigError, ResultFormatError
+from tosd_track.evaluate import score_stack
 from tosd_track.metrics.longterm import (
     determine_thresholds,
     evaluate_longterm,
@@ -25,8 +26,8 @@ from tosd_track.metrics.longterm import (
     tpr_curves,
 )
 from tosd_track.region_list import RegionList, parse_region_lines
+from tosd_track.report import report_table
 from tosd_track.results.longterm import read_confidence, read_longterm_runs
-from tosd_track.stack_scoring import score_stack, stack_table
 
 from . import longterm_cases as cases
 from .conftest import run_cli
@@ -76,7 +77,8 @@ def test_stack_report_names_the_toolkits_figures(written: Path, tmp_path: Path) 
         for key in ("precision", "recall", "f"):
             assert f[key] == pytest.approx(TOOLKIT[tracker][key], abs=1e-9)
     assert json.loads((tmp_path / "report.json").read_text())["stack"] == "vot2020/longterm"
-    assert "| steady | longterm |" in stack_table(report)
+    table = report_table(report)
+    assert "## longterm (unsupervised)" in table and "| steady | " in table
     again = score_stack("vot2018/longterm", written / "results", written / "data")
     assert (
         again["trackers"]["jumpy"]["longterm"]["f"] == report["trackers"]["jumpy"]["longterm"]["f"]
@@ -154,7 +156,8 @@ def test_score_vot_longterm_stack_command(written: Path, tmp_path: Path) -> None
     args = ["score", "vot", "--stack", "vot2022/longterm", "--results", str(written / "results")]
     done = run_cli(*args, "--data", str(written / "data"), "--out", str(out))
     assert done.returncode == 0, done.stderr
-    assert "| masks | longterm | 0.5598 | 0.8191 | 0.6651 |" in done.stdout
+    assert "## longterm (unsupervised)" in done.stdout
+    assert "| masks | 0.5598 | 0.8191 | 0.6651 |" in done.stdout
     f = json.loads((out / "report.json").read_text())["trackers"]["masks"]["longterm"]
     assert f["f"] == pytest.approx(TOOLKIT["masks"]["f"], abs=1e-9)
     assert f["thresholds"][0] is None and f["thresholds"][-1] is None

@@ -217,13 +217,14 @@ def test_score_vot_stack_command(vot2020_like: Path, tmp_path: Path) -> None:
     done = run_cli(*args, "--data", str(vot2020_like), "--out", str(out))
     assert done.returncode == 0, done.stderr
     report = json.loads((out / "report.json").read_text())
-    assert report["schema"] == "tosd-track-stack-report" and report["stack"] == "vot2020/shortterm"
+    assert report["schema"] == "tosd-track-report" and report["stack"] == "vot2020/shortterm"
     for tracker, (eao, acc, rob, _, _) in TOOLKIT.items():
         f = report["trackers"][tracker]["baseline"]
         np.testing.assert_allclose(
             [f["eao"], f["accuracy"], f["robustness"]], [eao, acc, rob], atol=1e-9
         )
-    assert "| masks | baseline | 0.1565 | 0.8522 | 0.8830 |" in done.stdout
+    assert "## baseline (multistart)" in done.stdout
+    assert "| masks | 0.1565 | 0.8522 | 0.8830 |" in done.stdout
     # results of another stack (VOT2018's supervised files): one line naming a missing run
     sup = tmp_path / "sup" / "t" / "baseline" / "bag"
     sup.mkdir(parents=True)

@@ -1,5 +1,5 @@
 """``bench vot --stack``: every experiment of a VOT2020+ stack run by our runner, the real-time
-rule, the stack report (schema v2, plots) and the refusals."""
+rule, the stack report (schema v3, plots) and the refusals."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ from tosd_track.benchmark import BenchConfig, run_benchmark
 from tosd_track.datasets.vot import load_vot_sequence
 from tosd_track.datasets.vot2020_like import make_vot2020_like
 from tosd_track.errors import ConfigError, DatasetError, ResultFormatError
+from tosd_track.evaluate import score_stack
 from tosd_track.multistart_run import run_from
 from tosd_track.realtime import Realtime, RealtimeTracker, frame_interval
-from tosd_track.stack_scoring import score_stack
 
-SCHEMA = json.loads((REPO / "tosd_track/schemas/stack-report-v2.schema.json").read_text())
+SCHEMA = json.loads((REPO / "tosd_track/schemas/report-v3.schema.json").read_text())
 
 
 class _Scripted:
@@ -121,7 +121,8 @@ def test_bench_vot2020_stack_runs_every_experiment(ball1_2020: Path, tmp_path: P
 
     jsonschema.validate(report, SCHEMA)
     assert json.loads((out / "report.json").read_text()) == report
-    assert report["version"] == 2 and report["failed"] == {}
+    assert report["version"] == 3 and report["failed"] == {}
+    assert report["experiments"]["realtime"]["realtime"] == {"grace": 3}
     f = report["trackers"]["cv:KCF"]
     assert set(f) == {"baseline", "realtime", "unsupervised"}
     for exp in ("baseline", "realtime"):
@@ -154,7 +155,7 @@ def test_bench_stack_refusals(vot_root: Path, tmp_path: Path) -> None:
     done = run_cli(*base, "--stack", "vot2019/shortterm")
     assert done.returncode == 2 and "unknown stack 'vot2019/shortterm'" in done.stderr
     done = run_cli("bench", "otb", str(vot_root), "--stack", "vot2020/shortterm", "--out", str(out))
-    assert done.returncode == 2 and "runs on a VOT dataset" in done.stderr
+    assert done.returncode == 2 and "is a VOT stack: it runs on VOT data" in done.stderr
     with pytest.raises(DatasetError, match="no anchor frames"):
         run_benchmark(
             BenchConfig.from_toml(

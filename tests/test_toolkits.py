@@ -202,11 +202,11 @@ def test_official_vot_toolkit_multistart_agrees_with_our_runner_and_scorer(
     analysis equals our scoring of its result files, and our runner makes the same runs."""
     from tosd_track.datasets.vot import load_vot_sequence
     from tosd_track.datasets.vot2020_like import make_vot2020_like
+    from tosd_track.evaluate import score_stack
     from tosd_track.multistart_run import run_multistart
     from tosd_track.region_list import MASK, RECTANGLE
     from tosd_track.registry import make_tracker
     from tosd_track.results.multistart import read_multistart_runs
-    from tosd_track.stack_scoring import score_stack
 
     ws = tmp_path / "ws"
     make_vot2020_like(vot_root, ws / "sequences", sequences=["ball1"])

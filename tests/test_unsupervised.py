@@ -15,10 +15,10 @@ import pytest
 
 from tosd_track.datasets.vot import load_vot
 from tosd_track.datasets.vot2020_like import make_vot2020_like
+from tosd_track.evaluate import score_stack
 from tosd_track.masks import MaskRegion
 from tosd_track.metrics.unsupervised import kept_frames
 from tosd_track.region_list import RegionList, region_binary
-from tosd_track.stack_scoring import score_stack
 
 from .conftest import shared_path
 

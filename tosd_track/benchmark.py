@@ -1,67 +1,59 @@
-"""``tosd-track bench``: run trackers over a dataset in worker processes, then report.
+"""``tosd-track bench``: run trackers over a dataset on every experiment of a stack, then report.
 
-Each (tracker, sequence, repetition) is one task. Results are written atomically in the pysot
-layout under ``<out>/results/<tracker>/`` (one-pass: ``<Seq>.txt`` and ``times/<Seq>_time.txt``;
-supervised: ``baseline/<seq>/<seq>_001.txt`` and ``_time.value``), so a finished sequence is never
-lost: an interrupted run (Ctrl-C, SIGTERM) resumes where it stopped and skips what exists unless
-``force``. A tracker that raises on a sequence is recorded as failed there, its traceback in
-``<out>/logs/<tracker>/<seq>.log``, and the run goes on. Workers are single-threaded in OpenCV
-and torch so that ``workers`` processes use ``workers`` cores; frames are decoded one at a time.
+Every benchmark is a stack (:mod:`tosd_track.experiments`): ``bench otb`` (and the other
+one-pass kinds) the ``onepass`` stack, ``bench vot`` ``vot2018/shortterm`` (VOT2018's supervised
+``baseline``), ``bench vot --stack NAME`` a VOT2020+ one. Each (tracker, experiment, sequence,
+repetition) is one task (:mod:`tosd_track.executors`). Results are written atomically in each
+experiment's layout under ``<out>/results/<tracker>/`` (one-pass: ``<Seq>.txt`` and
+``times/<Seq>_time.txt``; supervised: ``baseline/<seq>/<seq>_001.txt`` and ``_time.value``;
+VOT2020+: ``<experiment>/<seq>/...``), so a finished run is never lost: an interrupted bench
+(Ctrl-C, SIGTERM) resumes where it stopped and skips what exists unless ``force``. The stack's
+experiments are then scored into one report (:func:`tosd_track.evaluate.score_stack`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import json
 import os
 import signal
 import sys
 import threading
-import time
-import traceback
-from collections.abc import Iterator
-from collections.abc import Sequence as Seq
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 from .config import tomllib
-from .datasets import Sequence, select_sequences
+from .datasets import select_sequences
 from .errors import ConfigError
-from .metrics.vot import Convention
+from .evaluate import check_out_folder, default_out, score_stack, stack_of
+from .executors import (
+    Executor,
+    LocalExecutor,
+    RayExecutor,
+    Task,
+    TaskResult,
+    task_name,
+    tracker_folder,
+)
+from .experiments import DEFAULT_STACK, Stack
 from .outputs import output_folder
-from .pool import WorkerDied, WorkerPool
-from .progress import FRAMES, Progress, attach_frame_counter
-from .protocols import EvalProtocol, Kind, protocol_for
+from .progress import FRAMES, Progress
+from .protocols import EvalProtocol, Kind
 from .registry import validate_tracker_name
-from .report import build_report, write_report
-from .results.otb import atomic_write_text
-from .runner import INIT_RULES, InitRule
+from .runner import INIT_RULES
 from .scoring import frames_per_second
-from .threads import single_thread
 
 __all__ = [
     "DEFAULT_STACK",
     "BenchConfig",
     "Executor",
     "LocalExecutor",
+    "RayExecutor",
     "Task",
     "TaskResult",
     "run_benchmark",
     "tracker_folder",
 ]
-
-#: the stack ``bench vot`` runs without ``--stack``: VOT2018's supervised baseline
-DEFAULT_STACK = "vot2018/shortterm"
-
-
-class Runnable(Protocol):
-    """What a task runs: an evaluation protocol or one experiment of a toolkit stack."""
-
-    def run(self, tracker: Any, seq: Sequence, tracker_dir: Path, repetition: int) -> Any: ...
-
-    def is_finished(self, tracker_dir: Path, seq: Sequence, repetition: int = 1) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -77,19 +69,22 @@ class BenchConfig:
         sequences: optional subset of sequence names.
         workers: worker processes (default: the machine's cores); 1 runs in this process.
         force: re-run sequences whose results exist.
-        repetitions: VOT runs per sequence (1 for deterministic trackers).
-        skip: VOT frames between a failure and the re-initialisation.
-        convention: VOT scoring convention, ``"vot"`` or ``"pysot"``.
-        interval: VOT EAO interval.
+        repetitions: VOT2018 runs per sequence (None: 1, for deterministic trackers).
+        skip: VOT2018 frames between a failure and the re-initialisation (None: 5).
+        convention: scoring convention: VOT2018's ``"vot"`` (its default) or ``"pysot"``; a
+            one-pass one's (``"got10k"``, its default, ``"pysot"``...).
+        interval: VOT2018 EAO interval (None: ``(100, 356)``).
         compare: folder of published results (pysot layout) added to the report as extra rows,
             every row then restricted to the sequences all rows have.
-        init: VOT: how a polygon becomes the initial box, ``"vot"`` (its bounding rectangle,
-            as the official VOT toolkit initialises a rectangle tracker) or ``"pysot"`` (pysot's
-            area-preserving box); see :data:`~tosd_track.runner.InitRule`.
-        stack: VOT: the toolkit's stack whose experiments run: ``"vot2018/shortterm"`` (the
-            supervised baseline above) or one of :data:`~tosd_track.experiments.STACKS`
-            (``vot2020/shortterm``, ``vot2022/longterm``...), scored by
-            :func:`~tosd_track.stack_scoring.score_stack`.
+        init: VOT2018: how a polygon becomes the initial box, ``"vot"`` (its bounding
+            rectangle, as the official VOT toolkit initialises a rectangle tracker; the default)
+            or ``"pysot"`` (pysot's area-preserving box); see :data:`~tosd_track.runner.InitRule`.
+        stack: VOT: the stack whose experiments run (None: ``"vot2018/shortterm"``, the
+            supervised baseline above; or one of :data:`~tosd_track.experiments.STACKS`:
+            ``vot2020/shortterm``, ``vot2022/longterm``...).
+
+    An option the stack's experiments do not take (``--init`` on ``vot2020/shortterm``,
+    ``--convention vot`` on a one-pass kind...) is a :class:`ConfigError`, never ignored.
     """
 
     kind: Kind
@@ -100,45 +95,43 @@ class BenchConfig:
     sequences: tuple[str, ...] | None = None
     workers: int = field(default_factory=lambda: os.cpu_count() or 1)
     force: bool = False
-    repetitions: int = 1
-    skip: int = 5
-    convention: Convention = "vot"
-    interval: tuple[int, int] = (100, 356)
+    repetitions: int | None = None
+    skip: int | None = None
+    convention: str | None = None
+    interval: tuple[int, int] | None = None
     compare: Path | None = None
-    init: InitRule = "vot"
-    stack: str = DEFAULT_STACK
+    init: str | None = None
+    stack: str | None = None
 
     def __post_init__(self) -> None:
-        if self.stack != DEFAULT_STACK:
-            from .experiments import stack_for
-
-            stack_for(self.stack)  # a known stack
-            if self.kind != "vot":
-                raise ConfigError(f"--stack {self.stack} runs on a VOT dataset: bench vot DATA")
-            if self.compare is not None:
-                raise ConfigError("--compare takes one-pass or VOT2018 results, not a stack's")
-        protocol_for(self.kind)  # a known kind
         if not self.trackers:
             raise ConfigError("no trackers to run")
         for t in self.trackers:
             validate_tracker_name(t)
         for key in ("workers", "repetitions", "skip"):
-            if getattr(self, key) < 1:
-                raise ConfigError(f"{key} must be >= 1, got {getattr(self, key)!r}")
-        if self.init not in INIT_RULES:
+            v = getattr(self, key)
+            if v is not None and v < 1:
+                raise ConfigError(f"{key} must be >= 1, got {v!r}")
+        if self.init is not None and self.init not in INIT_RULES:
             raise ConfigError(f"init must be 'vot' or 'pysot', got {self.init!r}")
-        if self.convention not in ("vot", "pysot"):
-            raise ConfigError(f"convention must be 'vot' or 'pysot', got {self.convention!r}")
-        if len(self.interval) != 2 or not 0 <= self.interval[0] < self.interval[1]:
+        if self.interval is not None and (
+            len(self.interval) != 2 or not 0 <= self.interval[0] < self.interval[1]
+        ):
             raise ConfigError(
                 f"interval must be [low, high] with 0 <= low < high, got {list(self.interval)}"
             )
+        stack = self.stack_run  # a known kind and stack, the options it takes
+        if self.compare is not None and (
+            len(stack.experiments) > 1 or not isinstance(stack.experiments[0], EvalProtocol)
+        ):
+            raise ConfigError("--compare takes one-pass or VOT2018 results, not a stack's")
 
     @property
-    def protocol(self) -> EvalProtocol:
-        """The protocol this benchmark runs, with its options."""
-        return protocol_for(
+    def stack_run(self) -> Stack:
+        """The stack this benchmark runs, with its options."""
+        return stack_of(
             self.kind,
+            self.stack,
             convention=self.convention,
             interval=self.interval,
             skip=self.skip,
@@ -151,7 +144,7 @@ class BenchConfig:
         """Read a definition file (or none); ``overrides`` (the flags given) win over the file.
 
         Defaults when neither gives them: the trackers ``tosd:fusion`` and ``cv:CSRT``, and the
-        output folder ``out/bench-<kind>``.
+        output folder ``out/bench-<kind>`` (``out/bench-<stack>`` for a named stack).
         """
         p = Path(path) if path is not None else Path("<flags>")
         data: dict[str, Any] = {}
@@ -178,7 +171,7 @@ class BenchConfig:
         if missing:
             raise ConfigError(f"{p}: missing {', '.join(missing)} (in the file or as flags)")
         data.setdefault("trackers", ("tosd:fusion", "cv:CSRT"))
-        data.setdefault("out", Path("out") / f"bench-{data['kind']}")
+        data.setdefault("out", default_out("bench", data["kind"], data.get("stack")))
         if not Path(data["data"]).is_dir() and data.get("gt") is None:
             raise ConfigError(f"{data['data']}: dataset folder not found")
         try:
@@ -187,152 +180,6 @@ class BenchConfig:
             if path is None or str(exc).startswith(str(p)):
                 raise
             raise ConfigError(f"{p}: {exc}") from None
-
-
-def tracker_folder(name: str) -> str:
-    """Folder name of a tracker's results (``tosd:fusion`` -> ``tosd-fusion``)."""
-    return name.replace(":", "-").replace("/", "_")
-
-
-@dataclass(frozen=True)
-class Task:
-    """One run: a tracker on a sequence under a protocol, its results under ``out``."""
-
-    tracker: str
-    sequence: Sequence
-    protocol: Runnable
-    out: Path
-    repetition: int = 1
-    experiment: str = ""  # a stack's experiment, where the task runs one
-
-    @property
-    def tracker_dir(self) -> Path:
-        return self.out / "results" / tracker_folder(self.tracker)
-
-
-@dataclass(frozen=True)
-class TaskResult:
-    tracker: str
-    sequence: str
-    ok: bool
-    message: str = ""
-    frames: int = 0
-    tracker_seconds: float = 0.0
-    wall_seconds: float = 0.0
-
-
-class Executor(Protocol):
-    """Runs tasks and yields their results as they finish (any order)."""
-
-    def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]: ...
-
-
-def _log_path(task: Task) -> Path:
-    logs = task.out / "logs" / tracker_folder(task.tracker)
-    return (logs / task.experiment if task.experiment else logs) / f"{task.sequence.name}.log"
-
-
-def _failed(task: Task, message: str, details: str) -> TaskResult:
-    """Record a failed run: its log (where it can be written) and a failed result."""
-    log = _log_path(task)
-    try:
-        atomic_write_text(log, details)
-    except OSError as exc:  # a full disk must not hide the failure itself
-        message += f" (log not written: {exc.strerror or exc})"
-    else:
-        message += f" (log: {log})"
-    return TaskResult(task.tracker, _task_name(task), False, message)
-
-
-def _task_name(task: Task) -> str:
-    """The run's name in progress lines and failures: the sequence (``experiment/sequence``)."""
-    return f"{task.experiment}/{task.sequence.name}" if task.experiment else task.sequence.name
-
-
-def run_task(task: Task) -> TaskResult:
-    """Run one tracker on one sequence and write its results; never raises for tracker errors."""
-    from .registry import make_tracker
-
-    t0 = time.perf_counter()
-    try:
-        run = task.protocol.run(
-            make_tracker(task.tracker), task.sequence, task.tracker_dir, task.repetition
-        )
-    except Exception as exc:  # a tracker's failure on one sequence must not stop the run
-        return _failed(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())
-    with contextlib.suppress(OSError):
-        _log_path(task).unlink(missing_ok=True)
-    return TaskResult(
-        task.tracker,
-        _task_name(task),
-        True,
-        frames=run.frames,
-        tracker_seconds=run.seconds,
-        wall_seconds=time.perf_counter() - t0,
-    )
-
-
-class LocalExecutor:
-    """Local worker processes (:class:`~tosd_track.pool.WorkerPool`); ``workers == 1``: in
-    this process. A worker that dies is recorded as a failed run and the others go on."""
-
-    def __init__(self, workers: int) -> None:
-        self.workers = workers
-
-    def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]:
-        if self.workers == 1 or len(tasks) <= 1:
-            with single_thread():
-                for t in tasks:
-                    yield run_task(t)
-            return
-        from multiprocessing import get_context
-
-        # the workers count their frames into one shared count, for the progress bar
-        shared = FRAMES.share(get_context("spawn"))
-        pool = WorkerPool(_run_task_single_thread, self.workers, attach_frame_counter, (shared,))
-        for task, res in pool.map(tasks):
-            if isinstance(res, WorkerDied):
-                yield _failed(task, str(res), f"{res} while running this sequence\n")
-            else:
-                yield res
-
-
-def _run_task_single_thread(task: Task) -> TaskResult:
-    with single_thread():
-        return run_task(task)
-
-
-class RayExecutor:
-    """Tasks on a Ray cluster (the optional ``ray`` extra): one CPU per task.
-
-    ``address`` is a running cluster's address (``"auto"`` to join the local one); with None,
-    an already initialised Ray is used, or a local instance is started. Every node must see the
-    dataset and the output folder at the same paths (a shared file system).
-    """
-
-    def __init__(self, address: str | None = None) -> None:
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise ConfigError(
-                "the Ray executor needs the ray package: pip install 'tosd-track[ray]'"
-            ) from None
-        self.address = address
-
-    def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]:
-        import ray
-
-        if not ray.is_initialized():
-            ray.init(address=self.address, include_dashboard=False, log_to_driver=False)
-        remote = ray.remote(num_cpus=1)(_run_task_single_thread)
-        pending = [remote.remote(t) for t in tasks]
-        try:
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                yield ray.get(done[0])
-        finally:
-            for ref in pending:
-                ray.cancel(ref, force=True)
 
 
 def _sigterm_as_interrupt(signum: int, frame: object) -> None:
@@ -381,60 +228,39 @@ class _LiveCount:
 def run_benchmark(
     cfg: BenchConfig, executor: Executor | None = None, log: Any = None
 ) -> dict[str, Any]:
-    """Run the benchmark, write ``<out>/report.json`` (and tables, plots); return the report."""
+    """Run every experiment of the benchmark's stack for every tracker and sequence, then score
+    them into ``<out>/report.json`` (and ``report.md``, plots, ``report.html``); return the
+    report. An output folder holding another stack's or another dataset's results is refused
+    before anything is written."""
     say = log or _to_stderr
-    if cfg.stack != DEFAULT_STACK:
-        return _run_stack(cfg, executor, say)
-    protocol = cfg.protocol
-    sequences = select_sequences(protocol.load(cfg.data, cfg.gt), cfg.sequences)
-    tasks = [
-        Task(t, s, protocol, cfg.out, r)
-        for t in cfg.trackers
-        for s in sequences
-        for r in range(1, protocol.repetitions + 1)
-    ]
-    with output_folder(cfg.out):
-        failed = _run_locked(cfg, tasks, executor, say)
-        return _report(cfg, sequences, failed)
-
-
-def _run_stack(cfg: BenchConfig, executor: Executor | None, say: Any) -> dict[str, Any]:
-    """Every experiment of the stack ``cfg.stack`` for every tracker and sequence, then
-    :func:`~tosd_track.stack_scoring.score_stack` over the run's results."""
-    import warnings
-
-    from .datasets import load_vot
-    from .experiments import stack_for
-    from .stack_scoring import score_stack, write_stack_plots
-
-    stack = stack_for(cfg.stack)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sequences = select_sequences(load_vot(cfg.data), cfg.sequences)
+    stack = cfg.stack_run
+    sequences = select_sequences(stack.load(cfg.data, cfg.gt), cfg.sequences)
     for exp in stack.experiments:  # refused before anything runs
         for seq in sequences:
             exp.check(seq)
+    name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
+    check_out_folder(cfg.out, stack, name)
     with output_folder(cfg.out):
         tasks = [
-            Task(t, exp.prepare(s, cfg.out / "cache"), exp, cfg.out, r, exp.name)
+            Task(t, exp.prepare(s, cfg.out / "cache"), exp, cfg.out, r, exp.task_label)
             for t in cfg.trackers
             for exp in stack.experiments
             for s in sequences
             for r in range(1, exp.repetitions + 1)
         ]
         failed = _run_locked(cfg, tasks, executor, say)
-        report = score_stack(
-            cfg.stack,
+        return score_stack(
+            stack,
             cfg.out / "results",
             cfg.data,
             trackers={tracker_folder(t): t for t in cfg.trackers},
             failed=failed,
             loaded=sequences,  # read once, above
             allow_empty=True,
+            gt=cfg.gt,
+            compare=cfg.compare,
+            locked_out=cfg.out,  # this run holds the folder
         )
-        atomic_write_text(cfg.out / "report.json", json.dumps(report, indent=1) + "\n")
-        write_stack_plots(report, cfg.out)
-        return report
 
 
 def _run_locked(
@@ -463,7 +289,7 @@ def _run_locked(
     results = (executor or LocalExecutor(cfg.workers)).run(todo)
     # one bar over the frames of all runs (on a terminal, when printing to stderr), the
     # per-run lines above it
-    lengths = {_task_name(t): len(t.sequence) for t in todo}
+    lengths = {task_name(t): len(t.sequence) for t in todo}
     bar = Progress(
         sum(len(t.sequence) for t in todo),
         f"bench {cfg.kind} [0/{len(todo)} runs]",
@@ -506,38 +332,3 @@ def _run_locked(
             run = p.relative_to(logs).with_suffix("").as_posix()
             failed.setdefault(t, {}).setdefault(run, f"failed (log: {p})")
     return failed
-
-
-def _report(
-    cfg: BenchConfig, sequences: list[Sequence], failed: dict[str, dict[str, str]]
-) -> dict[str, Any]:
-    import warnings
-
-    protocol = cfg.protocol
-    folders = {tracker_folder(t): t for t in cfg.trackers}
-    dirs = {t: cfg.out / "results" / f for f, t in folders.items()}  # for the page's thumbnails
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scored = protocol.score(cfg.out / "results", sequences, folders)
-        if cfg.compare is not None:
-            extra = protocol.score(cfg.compare, sequences, None)
-            have = [set(scored.scores[n].sequences) for n in scored.scores]
-            have += [set(extra.scores[n].sequences) for n in extra.scores]
-            common = set.intersection(*have) if have else set()
-            subset = [s for s in sequences if s.name in common]
-            if not subset:
-                raise ConfigError(f"{cfg.compare}: no sequence in common with the run")
-            scored = protocol.score(cfg.out / "results", subset, folders)
-            extra = protocol.score(cfg.compare, subset, None)
-            for n in extra.scores:
-                key = n if n not in scored.scores else f"{n} (published)"
-                scored.scores[key] = extra.scores[n]
-                scored.fps[key] = extra.fps.get(n, {})
-                dirs[key] = cfg.compare / n
-            scored.warnings.append(
-                f"compared with {cfg.compare}: every row restricted to the {len(subset)} sequences all rows have"
-            )
-    name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
-    report = build_report(scored, name, failed, init=getattr(protocol, "init", None))
-    write_report(report, cfg.out, protocol, sequences=sequences, results=dirs)
-    return report

@@ -94,12 +94,9 @@ def _at_least_one(text: str) -> int:
 
 
 def _score(args: argparse.Namespace) -> int:
-    out = args.out or os.path.join("out", f"score-{args.kind}")
-    if args.stack not in (None, "vot2018/shortterm"):
-        return _score_stack(args, out)  # without the imports below (about 45 ms)
-    from .evaluate import score
-    from .protocols import protocol_for
+    from .evaluate import default_out, score
 
+    out = args.out or str(default_out("score", args.kind, args.stack))
     report = score(
         args.kind,
         args.results,
@@ -107,22 +104,22 @@ def _score(args: argparse.Namespace) -> int:
         gt=args.gt,
         convention=args.convention,
         out=out,
+        stack=args.stack,
     )
-    print(protocol_for(args.kind).table(report, per_sequence=not args.summary))
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    for name, t in report["trackers"].items():
-        print(
-            f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} sequences scored",
-            file=sys.stderr,
-        )
-    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
-    return 0
+    return _outcome(report, out, not args.summary)
 
 
 def _score_conventions(args: argparse.Namespace) -> int:
     from .convention_study import compare_conventions
 
+    for flag, value in (("--stack", args.stack), ("--convention", args.convention)):
+        if value is not None:
+            raise ConfigError(
+                f"{flag} does not apply to --conventions, which scores one-pass results under "
+                "each convention it names"
+            )
+    if args.summary:
+        raise ConfigError("--summary does not apply to --conventions (its tables are overall)")
     out = args.out or os.path.join("out", f"conventions-{args.kind}")
     comparison = compare_conventions(
         args.kind, args.results, data=args.data, gt=args.gt, conventions=args.conventions, out=out
@@ -134,27 +131,29 @@ def _score_conventions(args: argparse.Namespace) -> int:
     return 0
 
 
-def _score_stack(args: argparse.Namespace, out: str) -> int:
-    from .stack_scoring import score_stack
+def _outcome(report: dict[str, Any], out: str, per_sequence: bool, bench: bool = False) -> int:
+    """Print a report's tables and warnings; 1 when a bench's every run failed."""
+    from .report import report_table
 
-    if args.kind != "vot" or args.data is None:
-        raise ConfigError(
-            "--stack scores VOT results: tosd-track score vot --stack NAME --data DIR"
-        )
-    return _stack_outcome(score_stack(args.stack, args.results, args.data, out), out)
-
-
-def _stack_outcome(report: dict[str, Any], out: str, bench: bool = False) -> int:
-    """Print a stack report's table and warnings; 1 when a bench's every run failed."""
-    from .stack_scoring import stack_table
-
-    print(stack_table(report))
+    print(report_table(report, per_sequence=per_sequence), end="")
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
     for name, per_exp in report["not_scored"].items():
         for exp, why in per_exp.items():
             print(f"warning: {name} not scored on {exp}: {why}", file=sys.stderr)
-    for name, runs in report.get("failed", {}).items():
+    for name, runs in report["failed"].items():
         for run, why in runs.items():
             print(f"warning: {name} failed on {run}: {why}", file=sys.stderr)
+    if not bench:
+        for name, per_exp in report["trackers"].items():
+            for exp, t in per_exp.items():
+                if "sequences_scored" in t:
+                    print(
+                        f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} "
+                        "sequences scored"
+                        + (f" on {exp}" if len(report["experiments"]) > 1 else ""),
+                        file=sys.stderr,
+                    )
     print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
     if bench and not report["trackers"]:
         print(f"tosd-track: error: every run failed (logs in {out}/logs)", file=sys.stderr)
@@ -165,6 +164,8 @@ def _stack_outcome(report: dict[str, Any], out: str, bench: bool = False) -> int
 def _bench(args: argparse.Namespace) -> int:
     from .benchmark import BenchConfig, run_benchmark
 
+    if args.ray_address is not None and args.executor != "ray":
+        raise ConfigError("--ray-address applies to --executor ray only")
     flags = {
         "kind": args.kind,
         "data": args.data,
@@ -196,16 +197,7 @@ def _bench(args: argparse.Namespace) -> int:
 
         executor = RayExecutor(args.ray_address)
     report = run_benchmark(cfg, executor)
-    if report.get("schema") == "tosd-track-stack-report":
-        return _stack_outcome(report, str(cfg.out), bench=True)
-    print(cfg.protocol.table(report, per_sequence=not args.summary))
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    print(f"report written to {cfg.out}/report.json", file=sys.stderr)
-    if not any(t.get("sequences_scored") for t in report["trackers"].values()):
-        print(f"tosd-track: error: every run failed (logs in {cfg.out}/logs)", file=sys.stderr)
-        return 1
-    return 0
+    return _outcome(report, str(cfg.out), not args.summary, bench=True)
 
 
 def _pack(args: argparse.Namespace) -> int:
@@ -400,13 +392,14 @@ def _add_score(sub: Subparsers) -> None:
         "--gt", help="pysot dataset JSON (OTB100.json, VOT2018.json...) as ground truth"
     )
     sc.add_argument(
-        "--out", help="folder for report.json, report.md and plots (default out/score-KIND)"
+        "--out",
+        help="folder for report.json, report.md, plots and report.html (default out/score-KIND; "
+        "with --stack NAME out/score-NAME, '/' as '-')",
     )
     sc.add_argument(
         "--convention",
         choices=_SCORE_CONVENTIONS,
-        default="vot",
-        help="VOT: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking, "
+        help="VOT2018: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking, "
         "official (the benchmark's own code) or official:lasot",
     )
     sc.add_argument(
@@ -436,7 +429,11 @@ def _add_bench(sub: Subparsers) -> None:
     )
     be.add_argument("data", nargs="?", metavar="DATA", help="dataset folder in KIND's layout")
     be.add_argument("--trackers", nargs="+", metavar="NAME", help=_trackers_help())
-    be.add_argument("--out", help="output folder (results, logs, report); default out/bench-KIND")
+    be.add_argument(
+        "--out",
+        help="output folder (results, logs, report); default out/bench-KIND, with --stack NAME "
+        "out/bench-NAME ('/' as '-'); one holding another stack's or dataset's results is refused",
+    )
     be.add_argument("--gt", help="pysot dataset JSON as ground truth (frames through img_names)")
     be.add_argument("--sequences", nargs="+", help="run only these sequences")
     be.add_argument(
@@ -448,7 +445,11 @@ def _add_bench(sub: Subparsers) -> None:
     be.add_argument(
         "--repetitions", type=_at_least_one, metavar="N", help="VOT runs per sequence (default 1)"
     )
-    be.add_argument("--convention", choices=["vot", "pysot"], help="VOT scoring convention")
+    be.add_argument(
+        "--convention",
+        choices=_SCORE_CONVENTIONS,
+        help="VOT2018: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking...",
+    )
     be.add_argument(
         "--init",
         choices=["vot", "pysot"],

@@ -1,7 +1,8 @@
 """``report.html``: one self-contained page of a report (no network needed to view it).
 
-The page holds the summary table (sortable by a click on a column header), the protocol's
-plots (success, precision and normalized precision for one-pass reports; the EAO curve for
+The page holds the summary tables, one per experiment of the report's stack, their columns
+drawn from the experiments' described measures (sortable by a click on a column header), the
+experiments' plots (success, precision and normalized precision for one-pass reports; the EAO curve for
 supervised ones), one success/precision figure per attribute where the dataset has attributes,
 per-tag figures where the report has them, and one row per sequence with its figures and a
 strip of thumbnails: the frames where the trackers overlap the ground truth least, each
@@ -12,8 +13,9 @@ page, and a Content-Security-Policy forbids any other source. The HTML comes fro
 templates in ``tosd_track/templates/`` (autoescaped); this module only prepares values.
 
 Thumbnails need the sequences (frames and ground truth), the result folder of each tracker and
-a protocol that reads a tracker's boxes (``boxes(tracker_dir, seq)``, as
-:class:`~tosd_track.protocols.OnePass` and :class:`~tosd_track.protocols.Supervised` do);
+an experiment that reads a tracker's boxes (``boxes(tracker_dir, seq)``, as
+:class:`~tosd_track.protocols.OnePass` and :class:`~tosd_track.protocols.Supervised` do; the
+sequences, attributes and tags are the stack's first experiment's);
 without them, or when the frames are not on disk (a pysot JSON scored without its images),
 the page says why it has none.
 """
@@ -26,14 +28,18 @@ from collections.abc import Mapping
 from collections.abc import Sequence as Seq
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .datasets import Sequence
 from .errors import TosdError
+from .protocols import EvalProtocol
 from .results.otb import atomic_write_text
+
+if TYPE_CHECKING:
+    from .experiments import Stack
 
 __all__ = ["BoxReader", "render_html_report", "worst_frames", "write_html_report"]
 
@@ -59,32 +65,25 @@ class Column:
     digits: int | None = 4
 
 
-# the figures of each kind of report: summary columns, per-sequence figures
-_SUMMARY: dict[str, tuple[Column, ...]] = {
-    "otb": (
-        Column("sr", "SR (AUC)"),
-        Column("sr50", "SR@0.5"),
-        Column("pr", "PR@20"),
-        Column("norm_pr", "norm. PR"),
-        Column("fps", "FPS", 1),
+def _columns(description: Mapping[str, Any], per_sequence: bool = False) -> tuple[Column, ...]:
+    """The table columns of an experiment's described measures (scalars; per sequence: those
+    marked so, 3 digits), then, in the summary, the sequences and frames scored."""
+    from .report import measures
+
+    scalars = [m for m in measures(description) if not m.curve]
+    if per_sequence:
+        return tuple(
+            Column(m.name, m.label, 3 if m.digits is not None else None)
+            for m in scalars
+            if m.per_sequence
+        )
+    return (
+        *(Column(m.name, m.label, m.digits) for m in scalars),
         Column("sequences_scored", "sequences", None),
         Column("n_frames", "frames", None),
-    ),
-    "vot": (
-        Column("eao", "EAO"),
-        Column("accuracy", "accuracy"),
-        Column("robustness", "robustness"),
-        Column("failures", "failures", None),
-        Column("fps", "FPS", 1),
-        Column("sequences_scored", "sequences", None),
-        Column("n_frames", "frames", None),
-        Column("convention", "convention", None),
-    ),
-}
-_PER_SEQUENCE: dict[str, tuple[Column, ...]] = {
-    "otb": (Column("sr", "SR", 3), Column("pr", "PR", 3)),
-    "vot": (Column("accuracy", "A", 3), Column("failures", "fail.", None)),
-}
+    )
+
+
 _TAG_COLUMNS = (Column("accuracy", "A", 3), Column("robustness", "R", 3), Column("eao", "EAO", 3))
 _IOU = Column("iou", "IoU", 2)
 
@@ -104,13 +103,19 @@ def _data_uri(mime: str, data: bytes) -> str:
     return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
 
 
-def _plots(report: Mapping[str, Any], protocol: Any) -> list[dict[str, str]]:
+def _plots(report: Mapping[str, Any], stack: Stack) -> list[dict[str, str]]:
     from . import plots
+    from .report import experiment_view
 
-    if not report["trackers"]:
-        return []
-    figs = protocol.figures(report)
-    return [{"alt": a, "src": _data_uri("image/svg+xml", plots.figure_svg(f))} for a, f in figs]
+    out = []
+    for exp in stack.experiments:
+        view = experiment_view(report, exp.name)
+        if view["trackers"]:
+            out += [
+                {"alt": alt, "src": _data_uri("image/svg+xml", plots.figure_svg(f))}
+                for _, alt, f in exp.figures(view)
+            ]
+    return out
 
 
 def _attribute_plots(report: Mapping[str, Any]) -> list[dict[str, str]]:
@@ -257,7 +262,7 @@ def _sequences_section(
     count: int,
 ) -> tuple[list[dict[str, Any]], str]:
     tr = report["trackers"]
-    cols = _PER_SEQUENCE[report["kind"]]
+    cols = _columns(report["experiments"][report["experiment"]], per_sequence=True)
     names = sorted({q for t in tr.values() for q in t["sequences"]})
     by_name = {s.name: s for s in sequences or ()}
     if sequences is None:
@@ -283,40 +288,78 @@ def _sequences_section(
                 "name": q,
                 "frames": len(seq) if seq is not None else None,
                 "attributes": ", ".join(seq.attributes) if seq is not None else "",
-                "cells": [[_cell(tr[n]["sequences"].get(q), c) for c in cols] for n in tr],
+                "cells": [[_cell(tr[n]["sequences"].get(q), c) for c in cols] for n in tr]
+                if cols
+                else [[_cell(None, _IOU)] for _ in tr],
                 "strip": strip,
             }
         )
     return rows, note
 
 
+def _summary_count(figures: Mapping[str, Any]) -> Mapping[str, Any]:
+    if "sequences_scored" in figures or not isinstance(figures.get("sequences"), Mapping):
+        return figures
+    return {**figures, "sequences_scored": len(figures["sequences"])}
+
+
+def _description(report: Mapping[str, Any], stack: Stack) -> str:
+    first = stack.experiments[0]
+    if len(stack.experiments) == 1 and isinstance(first, EvalProtocol):
+        convention = report["experiments"][first.name].get("convention", "")
+        return f"{first.description}, {convention} convention"
+    return f"VOT stack {stack.name}: {', '.join(stack.experiment_names)}"
+
+
 def render_html_report(
     report: Mapping[str, Any],
-    protocol: object = None,
+    stack: Stack | None = None,
     sequences: Seq[Sequence] | None = None,
     results: Mapping[str, str | Path] | None = None,
     thumbs_per_sequence: int = THUMBS_PER_SEQUENCE,
 ) -> str:
-    """The page of ``report`` as a string (see the module doc); ``results`` maps each tracker
-    name of the report to its result folder, read through ``protocol.boxes``."""
+    """The page of the version 3 ``report`` (see the module doc) of ``stack`` (default: the
+    report's own stack); ``results`` maps each tracker name of the report to its result folder,
+    read through the first experiment's ``boxes``."""
     from jinja2 import Environment, PackageLoader, StrictUndefined
 
     from . import __version__
+    from .experiments import stack_for
     from .plots import tracker_colors
-    from .protocols import protocol_for
+    from .report import experiment_view
 
-    tr = report["trackers"]
-    kind = report["kind"]
-    shown: Any = protocol if hasattr(protocol, "figures") else protocol_for(kind)
-    colors = tracker_colors(tr)
-    reader = protocol if isinstance(protocol, BoxReader) else None
+    if stack is None:
+        stack = stack_for(report["stack"], report["kind"])
+    main = stack.experiments[0]
+    view = experiment_view(report, main.name)  # the page's sequences, attributes and tags
+    tr = view["trackers"]
+    colors = tracker_colors(report["trackers"])
+    reader = main if isinstance(main, EvalProtocol) else None
     given = results or {}
     folders = {n: Path(given[n]) for n in tr if n in given}  # in the report's order
     rows, thumbs_note = _sequences_section(
-        report, sequences, reader, folders, colors, thumbs_per_sequence
+        view, sequences, reader, folders, colors, thumbs_per_sequence
     )
     tags = sorted({g for t in tr.values() for g in t.get("tags", {})})
-    summary_cols = _SUMMARY[kind]
+    summaries = []
+    for i, exp in enumerate(stack.experiments):
+        cols = _columns(report["experiments"][exp.name])
+        per = experiment_view(report, exp.name)["trackers"]
+        summaries.append(
+            {
+                "id": "summary-table" if i == 0 else f"summary-table-{exp.name}",
+                "title": exp.name,
+                "columns": cols,
+                "rows": [
+                    {
+                        "name": n,
+                        "color": colors[n],
+                        "cells": [_cell(_summary_count(t), c) for c in cols],
+                    }
+                    for n, t in per.items()
+                ],
+            }
+        )
     env = Environment(
         loader=PackageLoader("tosd_track", "templates"),
         autoescape=True,
@@ -325,17 +368,13 @@ def render_html_report(
         lstrip_blocks=True,
     )
     return env.get_template("report.html").render(
-        report=report,
+        report=view,
         version=__version__,
-        description=shown.description,
+        description=_description(report, stack),
         colors=colors,
-        summary_columns=summary_cols,
-        summary=[
-            {"name": n, "color": colors[n], "cells": [_cell(t, c) for c in summary_cols]}
-            for n, t in tr.items()
-        ],
-        plots=_plots(report, shown),
-        attribute_plots=_attribute_plots(report),  # none where the report has no attributes
+        summaries=summaries,
+        plots=_plots(report, stack),
+        attribute_plots=_attribute_plots(view),  # none where the report has no attributes
         tag_columns=_TAG_COLUMNS,
         tags=[
             {
@@ -346,7 +385,7 @@ def render_html_report(
             }
             for g in tags
         ],
-        sequence_columns=_PER_SEQUENCE[kind],
+        sequence_columns=_columns(report["experiments"][main.name], per_sequence=True) or (_IOU,),
         sequences=rows,
         thumbs_note=thumbs_note,
         thumbs_per_sequence=thumbs_per_sequence,
@@ -356,12 +395,12 @@ def render_html_report(
 def write_html_report(
     report: Mapping[str, Any],
     out_dir: str | Path,
-    protocol: object = None,
+    stack: Stack | None = None,
     sequences: Seq[Sequence] | None = None,
     results: Mapping[str, str | Path] | None = None,
 ) -> Path:
     """Write ``report.html`` into ``out_dir`` (atomically) and return its path; the arguments
     are :func:`render_html_report`'s."""
     path = Path(out_dir) / "report.html"
-    atomic_write_text(path, render_html_report(report, protocol, sequences, results))
+    atomic_write_text(path, render_html_report(report, stack, sequences, results))
     return path

@@ -1,25 +1,35 @@
 """Reports of scored results: ``report.json`` (versioned schema), Markdown tables and plots.
 
-``report.json`` (schema ``tosd-track-report``, version 1; the JSON Schema is
-``tosd_track/schemas/report-v1.schema.json``)::
+``report.json`` (schema ``tosd-track-report``, version 3; the JSON Schema is
+``tosd_track/schemas/report-v3.schema.json``) is the same for every stack::
 
-    {"schema": "tosd-track-report", "version": 1, "kind": "otb" | "vot",
-     "convention": "got10k" | "pysot" | "pytracking" | "official:lasot" | "vot", "dataset": {...},
-     "trackers": {NAME: {<figures>, "sequences": {SEQ: {<figures>}}, "attributes": {...},
-                         "sequences_scored", "missing": [SEQ], "not_scored": {SEQ: why}}},
-     "warnings": [str], "init": "vot" | "pysot" (bench vot only)}
+    {"schema": "tosd-track-report", "version": 3, "tosd_track": VERSION,
+     "stack": "onepass" | "vot2018/shortterm" | "vot2020/shortterm" | ..., "kind": DATASET KIND,
+     "dataset": {"name", "sequences"},
+     "experiments": {EXP: {"type", "analyses": [{"name", "measures": [{"name", "label",
+                           "direction", "range", "digits", "per_sequence", "curve"}]}], ...}},
+     "trackers": {NAME: {EXP: {<figures>, "sequences": {SEQ: {<figures>}}, ...}}},
+     "not_scored": {NAME: {EXP: why}}, "failed": {NAME: {RUN: why}}, "warnings": [str]}
 
-One-pass figures: ``sr`` (success AUC), ``pr`` (precision at 20 px), ``norm_pr`` (normalized
-precision at 0.2), ``sr50``, ``fps`` (or null), ``success_curve`` (21 values),
-``precision_curve`` (51), ``norm_precision_curve`` (51), ``n_frames``. VOT figures: ``eao``,
-``accuracy``, ``robustness`` (100 x failures / frames), ``failures``, ``failures_per_sequence``,
-``eao_curve`` (overall only), ``fps``, ``convention``, ``interval``, ``n_frames``.
+Each experiment describes its figures (:mod:`tosd_track.metrics.measures`), so the tables and
+the page are drawn from the description alone. One-pass figures: ``sr`` (success AUC), ``pr``
+(precision at 20 px), ``norm_pr`` (normalized precision at 0.2), ``sr50``, ``fps`` (or null),
+``success_curve`` (21 values), ``precision_curve`` (51), ``norm_precision_curve`` (51),
+``n_frames``, per ``sequences`` and ``attributes``, ``sequences_scored``, ``missing``,
+``not_scored``. Supervised: ``eao``, ``accuracy``, ``robustness`` (100 x failures / frames),
+``failures``, ``failures_per_sequence``, ``eao_curve``, ``fps``, ``convention``, ``interval``,
+``n_frames``. Multistart: ``eao``, ``accuracy``, ``robustness``, ``eao_curve``, ``interval``;
+unsupervised: ``accuracy``; long-term: ``precision``, ``recall``, ``f``, ``thresholds``,
+``pr_curve``, ``f_curve``; redetection: ``redetected``, ``frames_to_redetect``, the three
+confidences, ``precision``, ``recall``, ``f``.
 
-``fps`` (both kinds) is a sequence's frames over its total tracking time
+``fps`` is a sequence's frames over its total tracking time
 (:func:`~tosd_track.scoring.fps_from_times`: frames / the sum of the recorded per-frame times,
 so that the zero or tiny times of VOT's skipped frames cannot inflate it), and a tracker's
 overall ``fps`` the mean of that over the sequences with times; null without any times.
-got10k's mean of ``1 / time`` (:func:`~tosd_track.scoring.fps_got10k`) is not reported.
+
+:func:`read_report` reads version 3 and the older ones (version 1 ``tosd-track-report`` of
+one-pass and VOT2018 runs, version 2 ``tosd-track-stack-report``) as version 3.
 """
 
 from __future__ import annotations
@@ -30,26 +40,39 @@ import statistics
 from collections.abc import Mapping
 from collections.abc import Sequence as Seq
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .datasets import Sequence
+from .errors import ResultFormatError
+from .metrics.measures import ANALYSES, Measure
 from .metrics.ope import OPEScore
 from .metrics.vot import SequenceVOTScore, VOTScore
 from .results.otb import atomic_write_text
 from .scoring import ScoredSet
 
+if TYPE_CHECKING:
+    from .experiments import Stack
+    from .protocols import ExperimentScores
+
 __all__ = [
+    "OLD_STACK_SCHEMA",
     "REPORT_SCHEMA",
     "REPORT_VERSION",
     "build_report",
-    "ope_table",
-    "vot_table",
+    "experiment_view",
+    "measures",
+    "read_report",
+    "report_table",
+    "tracker_entries",
+    "upgrade_report",
     "write_report",
 ]
 
 REPORT_SCHEMA = "tosd-track-report"
-REPORT_VERSION = 1
+REPORT_VERSION = 3
+#: version 2's schema name (the VOT2020+ stacks' reports before version 3)
+OLD_STACK_SCHEMA = "tosd-track-stack-report"
 
 
 def _num(x: float | None) -> float | None:
@@ -87,16 +110,12 @@ def _overall_fps(per_seq: Mapping[str, float]) -> float | None:
     return float(statistics.fmean(per_seq.values())) if per_seq else None
 
 
-def build_report(
-    scored: ScoredSet,
-    dataset_name: str,
-    failed: Mapping[str, Mapping[str, str]] | None = None,
-    init: str | None = None,
-) -> dict[str, Any]:
-    """The report dictionary of a :class:`~tosd_track.scoring.ScoredSet` (see the module doc);
-    ``failed`` (tracker -> sequence -> why) names the runs that failed in ``bench``; ``init``
-    (``bench vot``) how the runs turned polygons into initial boxes."""
-    failed = failed or {}
+def tracker_entries(
+    scored: ScoredSet, failed: Mapping[str, Mapping[str, str]]
+) -> dict[str, dict[str, Any]]:
+    """Each scored tracker's figures of a one-pass or supervised
+    :class:`~tosd_track.scoring.ScoredSet`; ``failed`` (tracker -> sequence -> why) names the
+    runs that failed in ``bench``, which are not ``missing``."""
     trackers: dict[str, Any] = {}
     for name, score in scored.scores.items():
         fps = scored.fps.get(name, {})
@@ -138,142 +157,262 @@ def build_report(
         gone = failed.get(name, {})
         entry["missing"] = [q for q in scored.missing.get(name, []) if q not in gone]
         entry["not_scored"] = scored.skipped.get(name, {})
-        if gone:
-            entry["failed"] = dict(gone)
         trackers[name] = entry
-    notes = list(scored.warnings)
-    for t, seqs in failed.items():
-        if t not in trackers:
-            notes.append(f"{t}: failed on every sequence")
-        notes += [f"{t} failed on {q}: {why}" for q, why in seqs.items()]
-    report: dict[str, Any] = {
+    return trackers
+
+
+def build_report(
+    stack: Stack,
+    dataset_name: str,
+    n_sequences: int,
+    scores: Mapping[str, ExperimentScores],
+    failed: Mapping[str, Mapping[str, str]] | None = None,
+    warnings: Seq[str] = (),
+) -> dict[str, Any]:
+    """The version 3 report of ``stack``'s experiments' ``scores`` (experiment -> its scores;
+    see the module doc); ``failed`` (tracker -> run -> why) names the runs that failed in
+    ``bench``."""
+    trackers: dict[str, dict[str, Any]] = {}
+    not_scored: dict[str, dict[str, str]] = {}
+    notes = list(warnings)
+    for exp in stack.experiments:
+        got = scores.get(exp.name)
+        if got is None:
+            continue
+        for name, figures in got.trackers.items():
+            trackers.setdefault(name, {})[exp.name] = figures
+        for name, why in got.not_scored.items():
+            not_scored.setdefault(name, {})[exp.name] = why
+        notes += [w for w in got.warnings if w not in notes]
+    return {
         "schema": REPORT_SCHEMA,
         "version": REPORT_VERSION,
         "tosd_track": __version__,
-        "kind": scored.kind,
-        "convention": scored.convention,
-        "dataset": {"name": dataset_name, "sequences": scored.n_sequences},
+        "stack": stack.name,
+        "kind": stack.dataset,
+        "dataset": {"name": dataset_name, "sequences": n_sequences},
+        "experiments": {e.name: e.describe() for e in stack.experiments},
         "trackers": trackers,
+        "not_scored": not_scored,
+        "failed": {k: dict(v) for k, v in (failed or {}).items() if v},
         "warnings": notes,
     }
-    if init is not None:
-        report["init"] = init
-    return report
 
 
-def _fmt(v: float | None, digits: int = 4) -> str:
-    return "–" if v is None else f"{v:.{digits}f}"
+def experiment_view(report: Mapping[str, Any], experiment: str) -> dict[str, Any]:
+    """One experiment of a report as the plots and the page read it: the report's keys with
+    ``trackers`` as ``{NAME: figures}`` of that experiment (the trackers scored on it) and the
+    experiment's parameters (``convention``...) at the top."""
+    desc = report["experiments"][experiment]
+    per = {n: t[experiment] for n, t in report["trackers"].items() if experiment in t}
+    params = {k: v for k, v in desc.items() if k not in ("type", "analyses")}
+    return {**params, **report, "experiment": experiment, "trackers": per}
 
 
-def ope_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
-    """Markdown: overall SR/AUC, SR@0.5, PR@20, normalized precision, FPS; then per sequence."""
-    tr = report["trackers"]
-    lines = [
-        "| tracker | SR (AUC) | SR@0.5 | PR@20 | norm. PR | FPS | sequences | frames |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for name, t in tr.items():
-        lines.append(
-            f"| {name} | {t['sr']:.4f} | {t['sr50']:.4f} | {t['pr']:.4f} | {t['norm_pr']:.4f} | "
-            f"{_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} |"
-        )
-    if per_sequence and tr:
-        names = list(tr)
-        seqs = sorted({q for t in tr.values() for q in t["sequences"]})
-        lines += [
-            "",
-            "| sequence | " + " | ".join(f"{n} SR / PR / FPS" for n in names) + " |",
-            "|---|" + "---|" * len(names),
-        ]
-        for q in seqs:
-            cells = []
-            for n in names:
-                s = tr[n]["sequences"].get(q)
-                cells.append(f"{s['sr']:.3f} / {s['pr']:.3f} / {_fmt(s['fps'], 0)}" if s else "–")
-            lines.append(f"| {q} | " + " | ".join(cells) + " |")
-        attrs = sorted({a for t in tr.values() for a in t.get("attributes", {})})
-        if attrs:
+def measures(description: Mapping[str, Any]) -> list[Measure]:
+    """The measures an experiment's description lists, each name once, in order."""
+    out: dict[str, Measure] = {}
+    for analysis in description["analyses"]:
+        for m in analysis["measures"]:
+            out.setdefault(m["name"], Measure.from_json(m))
+    return list(out.values())
+
+
+def _described(names: Seq[str]) -> list[dict[str, Any]]:
+    return [ANALYSES[n].describe() for n in names if n in ANALYSES]
+
+
+_V1_ANALYSES = {
+    "otb": ("success", "precision", "normalized_precision", "speed"),
+    "vot": ("supervised_eao", "supervised_ar", "speed"),
+}
+
+
+def upgrade_report(data: Mapping[str, Any], source: str = "report") -> dict[str, Any]:
+    """A report of any version (1, 2 or 3) as version 3; anything else is a
+    :class:`ResultFormatError` naming ``source``."""
+    schema, version = data.get("schema"), data.get("version")
+    if schema == REPORT_SCHEMA and version == REPORT_VERSION:
+        return dict(data)
+    if schema == REPORT_SCHEMA and version == 1:
+        kind = data["kind"]
+        vot = kind == "vot"
+        exp = "baseline" if vot else "onepass"
+        params: dict[str, Any] = {"convention": data["convention"]}
+        if vot:
+            first: Mapping[str, Any] = next(iter(data["trackers"].values()), {})
+            params["interval"] = first.get("interval", [100, 356])
+            if "init" in data:
+                params["init"] = data["init"]
+        analyses = _described(_V1_ANALYSES["vot" if vot else "otb"])
+        trackers = {
+            n: {exp: {k: v for k, v in t.items() if k != "failed"}}
+            for n, t in data["trackers"].items()
+        }
+        failed = {n: t["failed"] for n, t in data["trackers"].items() if t.get("failed")}
+        return {
+            "schema": REPORT_SCHEMA,
+            "version": REPORT_VERSION,
+            "tosd_track": data.get("tosd_track", "unknown"),
+            "stack": "vot2018/shortterm" if vot else "onepass",
+            "kind": kind,
+            "dataset": dict(data["dataset"]),
+            "experiments": {
+                exp: {"type": "supervised" if vot else "onepass", "analyses": analyses, **params}
+            },
+            "trackers": trackers,
+            "not_scored": {},
+            "failed": failed,
+            "warnings": list(data.get("warnings", [])),
+        }
+    if schema == OLD_STACK_SCHEMA and version == 2:
+        experiments = {}
+        for name, d in data["experiments"].items():
+            names = list(d["analyses"]) or (
+                ["redetection", "average_tpr"] if name == "redetection" else []
+            )
+            experiments[name] = {**d, "analyses": _described(names)}
+        return {
+            "schema": REPORT_SCHEMA,
+            "version": REPORT_VERSION,
+            "tosd_track": data["tosd_track"],
+            "stack": data["stack"],
+            "kind": "vot",
+            "dataset": dict(data["dataset"]),
+            "experiments": experiments,
+            "trackers": dict(data["trackers"]),
+            "not_scored": dict(data["not_scored"]),
+            "failed": dict(data["failed"]),
+            "warnings": [],
+        }
+    raise ResultFormatError(
+        f"{source}: not a tosd-track report (schema {schema!r}, version {version!r}; this "
+        f"version reads {REPORT_SCHEMA} 1 and {REPORT_VERSION}, {OLD_STACK_SCHEMA} 2)"
+    )
+
+
+def read_report(path: str | Path) -> dict[str, Any]:
+    """``report.json`` of any version, as version 3 (:func:`upgrade_report`); unreadable JSON
+    is a :class:`ResultFormatError` naming the file."""
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ResultFormatError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultFormatError(f"{p}: not a JSON report ({exc})") from None
+    if not isinstance(data, dict):
+        raise ResultFormatError(f"{p}: not a tosd-track report (a JSON {type(data).__name__})")
+    try:
+        return upgrade_report(data, str(p))
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ResultFormatError(f"{p}: a damaged report ({type(exc).__name__}: {exc})") from None
+
+
+def _fmt(v: Any, digits: int | None) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    if isinstance(v, str):
+        return v
+    return f"{v:g}" if digits is None else f"{v:.{digits}f}"
+
+
+def _cell(figures: Mapping[str, Any], m: Measure, digits: int | None) -> str:
+    return _fmt(figures.get(m.name), digits)
+
+
+def _count(figures: Mapping[str, Any]) -> int | None:
+    if "sequences_scored" in figures:
+        return int(figures["sequences_scored"])
+    seqs = figures.get("sequences")
+    return len(seqs) if isinstance(seqs, Mapping) else None
+
+
+def _experiment_table(report: Mapping[str, Any], exp: str, per_sequence: bool) -> list[str]:
+    desc = report["experiments"][exp]
+    tr = {n: t[exp] for n, t in report["trackers"].items() if exp in t}
+    scalars = [m for m in measures(desc) if not m.curve]
+    params = ", ".join(
+        f"{k} {v}"
+        for k, v in desc.items()
+        if k not in ("type", "analyses") and not isinstance(v, dict)
+    )
+    lines = [f"## {exp} ({desc['type']}{'; ' + params if params else ''})", ""]
+    if not tr:
+        return [*lines, "No tracker could be scored on it.", ""]
+    frames = any("n_frames" in f for f in tr.values())
+    head = ["tracker", *(m.label for m in scalars), "sequences", *(["frames"] if frames else [])]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, f in tr.items():
+        cells = [name, *(_cell(f, m, m.digits) for m in scalars), _fmt(_count(f), None)]
+        cells += [_fmt(f.get("n_frames"), None)] if frames else []
+        lines.append("| " + " | ".join(cells) + " |")
+    shown = [m for m in scalars if m.per_sequence]
+    if per_sequence and shown:
+        for key, title in (("sequences", "sequence"), ("attributes", "attribute")):
+            rows = sorted({q for f in tr.values() for q in f.get(key, {})})
+            if not rows:
+                continue
+            labels = " / ".join(m.label for m in shown)
             lines += [
                 "",
-                "| attribute | " + " | ".join(f"{n} SR / PR" for n in names) + " |",
-                "|---|" + "---|" * len(names),
+                f"| {title} | " + " | ".join(f"{n} {labels}" for n in tr) + " |",
+                "|---|" + "---|" * len(tr),
             ]
-            for a in attrs:
-                cells = [
-                    f"{tr[n]['attributes'][a]['sr']:.3f} / {tr[n]['attributes'][a]['pr']:.3f}"
-                    if a in tr[n].get("attributes", {})
-                    else "–"
-                    for n in names
-                ]
-                lines.append(f"| {a} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+            for q in rows:
+                cells = []
+                for f in tr.values():
+                    s = f.get(key, {}).get(q)
+                    digits = [3 if m.digits is not None else None for m in shown]
+                    cells.append(
+                        " / ".join(_cell(s, m, d) for m, d in zip(shown, digits, strict=True))
+                        if s
+                        else "–"
+                    )
+                lines.append(f"| {q} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
 
 
-def vot_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
-    """Markdown: EAO, accuracy, robustness (100 x failures / frames), failures, FPS."""
-    tr = report["trackers"]
-    lines = [
-        "| tracker | EAO | accuracy | robustness | failures | FPS | sequences | frames | convention |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
-    for name, t in tr.items():
-        lines.append(
-            f"| {name} | {_fmt(t['eao'])} | {t['accuracy']:.4f} | {_fmt(t['robustness'])} | "
-            f"{t['failures']:g} | {_fmt(t['fps'], 1)} | {t['sequences_scored']} | {t['n_frames']} | "
-            f"{t['convention']} |"
-        )
-    if per_sequence and tr:
-        names = list(tr)
-        seqs = sorted({q for t in tr.values() for q in t["sequences"]})
-        lines += [
-            "",
-            "| sequence | " + " | ".join(f"{n} A / failures" for n in names) + " |",
-            "|---|" + "---|" * len(names),
-        ]
-        for q in seqs:
-            cells = []
-            for n in names:
-                s = tr[n]["sequences"].get(q)
-                cells.append(f"{s['accuracy']:.3f} / {s['failures']:g}" if s else "–")
-            lines.append(f"| {q} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-class ReportFormat(Protocol):
-    """How a protocol tables and plots its report (:class:`tosd_track.protocols.EvalProtocol`)."""
-
-    def table(self, report: Mapping[str, Any], per_sequence: bool = True) -> str: ...
-
-    def plot(self, report: Mapping[str, Any], out: Path) -> list[Path]: ...
+def report_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
+    """The report's figures as Markdown, drawn from its experiments' descriptions: per
+    experiment one row per tracker (its scalar measures), then per sequence and per attribute
+    the measures marked ``per_sequence``."""
+    lines = [f"# {report['dataset']['name']} ({report['stack']})", ""]
+    for exp in report["experiments"]:
+        lines += _experiment_table(report, exp, per_sequence)
+    return "\n".join(lines).rstrip() + "\n"
 
 
 def write_report(
     report: Mapping[str, Any],
     out_dir: str | Path,
-    protocol: ReportFormat,
+    stack: Stack,
     plots: bool = True,
     sequences: Seq[Sequence] | None = None,
     results: Mapping[str, str | Path] | None = None,
 ) -> list[Path]:
-    """Write ``report.json``, ``report.md``, ``protocol``'s plots and the page ``report.html``
-    into ``out_dir``; returns the paths.
+    """Write ``report.json``, ``report.md``, the experiments' plots and the page
+    ``report.html`` into ``out_dir``; returns the paths.
 
     The page (:mod:`tosd_track.html_report`) shows thumbnails of the trackers' worst frames
     when given the ``sequences`` and ``results`` (tracker name -> its result folder)."""
+    from .charts import figure_png
     from .html_report import write_html_report
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "report.json", out / "report.md"]
     atomic_write_text(paths[0], json.dumps(report, indent=2, allow_nan=False) + "\n")
-    table = protocol.table(report)
     warn = "".join(f"- {w}\n" for w in report["warnings"])
-    atomic_write_text(
-        paths[1],
-        f"# {report['dataset']['name']} ({report['kind']}, {report['convention']})\n\n"
-        f"{table}\n" + (f"\n## Warnings\n\n{warn}" if warn else ""),
-    )
-    if plots and report["trackers"]:
-        paths += protocol.plot(report, out)
-    paths.append(write_html_report(report, out, protocol, sequences, results))
+    atomic_write_text(paths[1], report_table(report) + (f"\n## Warnings\n\n{warn}" if warn else ""))
+    if plots:
+        for exp in stack.experiments:
+            view = experiment_view(report, exp.name)
+            if not view["trackers"]:
+                continue
+            for stem, _, fig in exp.figures(view):
+                if exp.plot_files is None or stem in exp.plot_files:
+                    name = f"{exp.task_label}-{stem}" if exp.task_label else stem
+                    paths.append(figure_png(fig, out / f"{name}.png"))
+    paths.append(write_html_report(report, out, stack, sequences, results))
     return paths

@@ -1,36 +1,26 @@
-"""Scoring toolkit-made results of the VOT2020 to 2022 short-term stacks (``score vot --stack``).
+"""Scoring the results of the VOT2020+ experiments (:mod:`tosd_track.experiments`), as
+vot-toolkit 0.7.4's analyses do.
 
-vot-toolkit 0.7.4's stacks ``vot2020/shortterm``, ``vot2021/shortterm``, ``vot2022/shortterm``
-and ``vot2022/shorttermbox`` hold two multistart experiments, ``baseline`` and ``realtime``
-(the same analyses: ``multistart_eao_score`` low 115 high 755, ``multistart_eao_curve``,
-``multistart_average_ar``), and ``unsupervised`` (one run, ``average_accuracy`` with
-``burnin = 1``). :func:`score_stack` scores, for every tracker folder under the results, each of
-those experiments it has results for (``<Tracker>/<experiment>/<seq>/<seq>_<anchor:08d>`` or
-``<seq>_001``, ``.bin`` or ``.txt``) and returns a report named as the toolkit names the figures.
-A tracker missing a run of an experiment is not scored on that experiment; the report says which
-file is missing.
-
-The long-term stacks ``vot2018/longterm`` to ``vot2022/longterm`` hold ``longterm`` (one run,
-``<seq>_001`` with ``<seq>_001_confidence.value``; ``average_tpr``, ``pr_curve``, ``f_curve``:
-:mod:`tosd_track.metrics.longterm`), scored as ``precision``, ``recall``, ``f`` and the curves;
-their ``redetection`` experiment is not scored.
+A multistart experiment (``baseline``, ``realtime``: ``multistart_eao_score`` low 115 high
+755, ``multistart_eao_curve``, ``multistart_average_ar``) reads
+``<Tracker>/<experiment>/<seq>/<seq>_<anchor:08d>`` (``.bin`` or ``.txt``); ``unsupervised``
+(one run, ``average_accuracy`` with ``burnin = 1``) ``<seq>_001``; ``longterm`` (``average_tpr``,
+``pr_curve``, ``f_curve``: :mod:`tosd_track.metrics.longterm`) ``<seq>_001`` with
+``<seq>_001_confidence.value``; ``redetection`` our analysis of it (the toolkit has none), on the
+sequence its experiment's transformer makes. A tracker missing a run of an experiment is not
+scored on that experiment; the report says which file is missing.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import warnings
 from collections.abc import Mapping
-from collections.abc import Sequence as SequenceABC
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import __version__
-from .datasets import Sequence, select_sequences
+from .datasets import Sequence
 from .datasets.redetection import Redetection, redetection_frames
-from .datasets.vot import load_vot
-from .errors import ConfigError, DatasetError, ResultFormatError
+from .errors import DatasetError, ResultFormatError
 from .metrics.longterm import evaluate_longterm
 from .metrics.mask_raster import toolkit_overlaps
 from .metrics.multistart import (
@@ -41,73 +31,15 @@ from .metrics.multistart import (
 )
 from .metrics.redetection import average_redetection, sequence_redetection
 from .metrics.unsupervised import average_accuracy, sequence_accuracy
-from .outputs import output_folder
+from .protocols import ExperimentScores
 from .region_list import RegionList
 from .results.longterm import read_longterm_runs
 from .results.multistart import read_multistart_runs, read_repetitions
-from .results.otb import atomic_write_text
 
 if TYPE_CHECKING:
-    from .plots import Figure
+    from .experiments import _Toolkit
 
-__all__ = [
-    "LONGTERM_STACKS",
-    "MULTISTART_STACKS",
-    "STACK_REPORT_SCHEMA",
-    "UNSUPERVISED",
-    "score_stack",
-    "stack_figures",
-    "stack_table",
-    "write_stack_plots",
-]
-
-#: stack name -> its multistart experiments (the toolkit's ``vot/stack/*.yaml``)
-MULTISTART_STACKS: dict[str, tuple[str, ...]] = {
-    "vot2020/shortterm": ("baseline", "realtime"),
-    "vot2021/shortterm": ("baseline", "realtime"),
-    "vot2022/shortterm": ("baseline", "realtime"),
-    "vot2022/shorttermbox": ("baseline", "realtime"),
-}
-
-#: long-term stack name -> its experiments (``redetection``: our analysis, the toolkit has none)
-LONGTERM_STACKS: dict[str, tuple[str, ...]] = {
-    f"vot{year}/longterm": ("longterm", "redetection") for year in range(2018, 2023)
-}
-
-#: the redetection transformer of every long-term stack (``vot/stack/vot20xx/longterm.yaml``)
-STACK_REDETECTION = Redetection(length=200, initialization=5, padding=2.0, scaling=3.0)
-
-#: the unsupervised experiment of those stacks: one repetition, accuracy burn-in 1 frame
-UNSUPERVISED = ("unsupervised", 1)
-
-#: ``report.json``'s schema name for a stack report, and its version (2: ``experiments``,
-#: ``failed``, ``tosd_track``; plots beside it)
-STACK_REPORT_SCHEMA = "tosd-track-stack-report"
-STACK_REPORT_VERSION = 2
-
-_MULTISTART_ANALYSES = {
-    "type": "multistart",
-    "analyses": ["multistart_eao_score", "multistart_eao_curve", "multistart_average_ar"],
-}
-_LONGTERM_ANALYSES = {"type": "unsupervised", "analyses": ["average_tpr", "pr_curve", "f_curve"]}
-#: each experiment's kind and the toolkit's analyses of it (``redetection`` has none)
-EXPERIMENT_ANALYSES: dict[str, dict[str, Any]] = {
-    "baseline": _MULTISTART_ANALYSES,
-    "realtime": {**_MULTISTART_ANALYSES, "realtime": {"grace": 3}},
-    "unsupervised": {"type": "unsupervised", "analyses": ["average_accuracy"]},
-    "longterm": _LONGTERM_ANALYSES,
-    "redetection": {
-        "type": "unsupervised",
-        "analyses": [],
-        "transformer": {
-            "type": "redetection",
-            "length": 200,
-            "initialization": 5,
-            "padding": 2,
-            "scaling": 3,
-        },
-    },
-}
+__all__ = ["score_toolkit_experiment"]
 
 
 def _figures(score: MultistartScore) -> dict[str, Any]:
@@ -151,9 +83,10 @@ def _score_experiment(
     return _figures(score)
 
 
-def _score_unsupervised(tracker_dir: Path, sequences: list[Sequence]) -> dict[str, Any] | str:
-    """One tracker's ``average_accuracy`` on the unsupervised experiment, or why it has none."""
-    experiment, burnin = UNSUPERVISED
+def _score_unsupervised(
+    tracker_dir: Path, experiment: str, sequences: list[Sequence], burnin: int
+) -> dict[str, Any] | str:
+    """One tracker's ``average_accuracy`` on an unsupervised experiment, or why it has none."""
     accs, lengths, per_seq = [], [], {}
     for seq in sequences:
         try:
@@ -210,27 +143,11 @@ def _score_longterm(tracker_dir: Path, sequences: list[Sequence]) -> dict[str, A
     }
 
 
-def _experiments(stack: str) -> tuple[str, ...]:
-    return LONGTERM_STACKS.get(stack) or (*MULTISTART_STACKS[stack], UNSUPERVISED[0])
-
-
-def _other_stack(results: Path, stack: str) -> str | None:
-    """The stack the results folder's experiments belong to, when not ``stack``'s."""
-    mine = set(_experiments(stack))
-    found = {e.name for t in results.iterdir() if t.is_dir() for e in t.iterdir() if e.is_dir()}
-    if found & mine or not found:
-        return None
-    if "longterm" in found:
-        return "a long-term stack (vot20xx/longterm)"
-    if found & {"baseline", "realtime", "unsupervised"}:
-        return "a short-term stack (vot2018/shortterm or vot202x/shortterm)"
-    return None
-
-
-def _score_redetection(tracker_dir: Path, sequences: list[Sequence]) -> dict[str, Any] | str:
+def _score_redetection(
+    tracker_dir: Path, sequences: list[Sequence], t: Redetection
+) -> dict[str, Any] | str:
     """One tracker's redetection figures (:mod:`tosd_track.metrics.redetection`) and its
-    precision, recall and F on the redetection sequences, or why it has none."""
-    t = STACK_REDETECTION
+    precision, recall and F on the sequences the transformer ``t`` makes, or why it has none."""
     per_seq, scores, runs, gts, sizes = {}, [], [], [], []
     for seq in sequences:
         try:
@@ -275,178 +192,40 @@ def _score_redetection(tracker_dir: Path, sequences: list[Sequence]) -> dict[str
     }
 
 
-def score_stack(
-    stack: str,
-    results: str | Path,
-    data: str | Path,
-    out: str | Path | None = None,
+def score_toolkit_experiment(
+    experiment: _Toolkit,
+    results: Path,
+    sequences: list[Sequence],
     trackers: Mapping[str, str] | None = None,
-    failed: Mapping[str, Mapping[str, str]] | None = None,
-    sequences: SequenceABC[str] | None = None,
-    allow_empty: bool = False,
-    loaded: SequenceABC[Sequence] | None = None,
-) -> dict[str, Any]:
-    """Score the tracker folders under ``results`` (every one, or ``trackers``: folder -> name)
-    on the experiments of ``stack`` against the VOT dataset ``data`` (or the named
-    ``sequences`` of it; ``loaded``: those sequences as already read, ``data`` then only
-    naming the dataset); write ``report.json`` and the plots to ``out`` if given.
-
-    Report (schema ``tosd-track-stack-report``, version 2; the JSON Schema is
-    ``tosd_track/schemas/stack-report-v2.schema.json``): ``{"stack", "dataset", "experiments":
-    {EXPERIMENT: {"type", "analyses"}}, "trackers": {NAME: {EXPERIMENT: figures}},
-    "not_scored": {NAME: {EXPERIMENT: why}}, "failed": {NAME: {RUN: why}}}``. Multistart
-    figures: ``eao``, ``accuracy``, ``robustness``, ``eao_curve``, ``interval``, per-sequence
-    ``sequences``; unsupervised: ``accuracy``; long-term: ``precision``, ``recall``, ``f``,
-    ``thresholds``, ``pr_curve``, ``f_curve``. Nothing to score is a
-    :class:`ResultFormatError` saying why, unless ``allow_empty`` (a bench whose runs failed).
-    """
-    if stack not in MULTISTART_STACKS and stack not in LONGTERM_STACKS:
-        known = ", ".join(sorted({**MULTISTART_STACKS, **LONGTERM_STACKS}))
-        raise ConfigError(f"unknown stack {stack!r} for scoring: expected one of {known}")
-    results = Path(results)
-    if not results.is_dir():
-        raise ResultFormatError(f"{results}: results folder not found")
-    if loaded is not None:
-        seqs = list(loaded)
-    else:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            seqs = select_sequences(load_vot(data), sequences)
-    report: dict[str, Any] = {
-        "schema": STACK_REPORT_SCHEMA,
-        "version": STACK_REPORT_VERSION,
-        "tosd_track": __version__,
-        "stack": stack,
-        "dataset": {"name": Path(data).name, "sequences": len(seqs)},
-        "experiments": {e: EXPERIMENT_ANALYSES[e] for e in _experiments(stack)},
-        "trackers": {},
-        "not_scored": {},
-        "failed": {k: dict(v) for k, v in (failed or {}).items() if v},
-    }
+) -> ExperimentScores:
+    """The figures on ``experiment`` of every tracker folder under ``results`` (or of
+    ``trackers``: folder -> name) that has the experiment's folder, or why it has none."""
     folders = trackers or {
         p.name: p.name
         for p in sorted(results.iterdir())
         if p.is_dir() and not p.name.startswith(".")
     }
+    names = {a.name for a in experiment.analyses}
+    out = ExperimentScores()
     for folder, name in folders.items():
         tdir = results / folder
-        for experiment in _experiments(stack):
-            if not (tdir / experiment).is_dir():
-                continue
-            if experiment == "longterm":
-                got = _score_longterm(tdir, seqs)
-            elif experiment == "redetection":
-                got = _score_redetection(tdir, seqs)
-            elif experiment == UNSUPERVISED[0]:
-                got = _score_unsupervised(tdir, seqs)
-            else:
-                got = _score_experiment(tdir, experiment, seqs)
-            key = "not_scored" if isinstance(got, str) else "trackers"
-            report[key].setdefault(name, {})[experiment] = got
-    if not report["trackers"] and not allow_empty:
-        other = _other_stack(results, stack)
-        if other is not None:
-            raise ResultFormatError(
-                f"{results}: results of {other}, not of {stack} "
-                f"(expected experiment folders {', '.join(_experiments(stack))})"
-            )
-        reasons = [
-            f"{name} {exp}: {why}"
-            for name, per in report["not_scored"].items()
-            for exp, why in per.items()
-        ]
-        why = (
-            reasons[0] + (f" (and {len(reasons) - 1} more)" if len(reasons) > 1 else "")
-            if reasons
-            else f"no results of its experiments ({', '.join(_experiments(stack))})"
-        )
-        raise ResultFormatError(f"{results}: nothing could be scored on {stack}: {why}")
-    if out is not None:
-        with output_folder(out) as folder_out:
-            atomic_write_text(folder_out / "report.json", json.dumps(report, indent=1) + "\n")
-            write_stack_plots(report, folder_out)
-    return report
-
-
-def stack_figures(report: Mapping[str, Any]) -> list[tuple[str, Figure]]:
-    """The stack report's plots as (file stem, figure): per multistart experiment its EAO curve
-    and A-R plot, per long-term experiment its precision-recall and F curves."""
-    from .plots import ar_figure, eao_figure, f_figure, pr_figure
-
-    figures: list[tuple[str, Figure]] = []
-    for exp in report["experiments"]:
-        per = {n: t[exp] for n, t in report["trackers"].items() if exp in t}
-        if not per:
+        if not (tdir / experiment.name).is_dir():
             continue
-        first = next(iter(per.values()))
-        if "eao_curve" in first:
-            sub = {"trackers": per}
-            figures.append((f"{exp}-eao", eao_figure(sub, title=f"EAO curve ({exp})")))
-            figures.append((f"{exp}-ar", ar_figure(sub, title=f"A-R plot ({exp})")))
-        elif "pr_curve" in first:
-            sub = {"trackers": per}
-            figures.append((f"{exp}-pr", pr_figure(sub, title=f"Precision-recall ({exp})")))
-            figures.append((f"{exp}-f", f_figure(sub, title=f"F-score ({exp})")))
-    return figures
-
-
-def write_stack_plots(report: Mapping[str, Any], out: str | Path) -> list[Path]:
-    """Write :func:`stack_figures` as ``<out>/<experiment>-<plot>.png``."""
-    from .charts import figure_png
-
-    return [figure_png(fig, Path(out) / f"{stem}.png") for stem, fig in stack_figures(report)]
-
-
-def _opt(v: float | None, fmt: str = ".4f") -> str:
-    return "-" if v is None else f"{v:{fmt}}"
-
-
-def _longterm_table(report: dict[str, Any]) -> str:
-    lines = [
-        f"VOT stack {report['stack']} on {report['dataset']['name']}",
-        "",
-        "| tracker | experiment | precision | recall | F |",
-        "|---|---|---|---|---|",
-    ]
-    redetection = []
-    for name, per_exp in report["trackers"].items():
-        for exp, f in per_exp.items():
-            lines.append(
-                f"| {name} | {exp} | {f['precision']:.4f} | {f['recall']:.4f} | {f['f']:.4f} |"
+        got: dict[str, Any] | str
+        transformer = getattr(experiment, "transformer", None)
+        if experiment.type == "multistart":
+            got = _score_experiment(tdir, experiment.name, sequences)
+        elif transformer is not None:
+            got = _score_redetection(tdir, sequences, transformer)
+        elif "average_tpr" in names:
+            got = _score_longterm(tdir, sequences)
+        else:
+            got = _score_unsupervised(
+                tdir, experiment.name, sequences, getattr(experiment, "burnin", 1)
             )
-            if exp == "redetection":
-                redetection.append(
-                    f"| {name} | {f['redetected']:.2f} | {_opt(f['frames_to_redetect'], '.1f')} "
-                    f"| {_opt(f['confidence_before'], '.3f')} | {_opt(f['confidence_lost'], '.3f')} "
-                    f"| {_opt(f['confidence_found'], '.3f')} |"
-                )
-    if redetection:
-        lines += [
-            "",
-            "Redetection (ours; the toolkit does not analyse it): the fraction of sequences whose "
-            "moved target is found, the frames that took, and the mean confidence before the "
-            "move, while lost and once found",
-            "",
-            "| tracker | redetected | frames to redetect | conf. before | conf. lost | conf. found |",
-            "|---|---|---|---|---|---|",
-            *redetection,
-        ]
-    return "\n".join(lines)
-
-
-def stack_table(report: dict[str, Any]) -> str:
-    """The stack report's figures as a Markdown table: one row per tracker and experiment."""
-    if report["stack"] in LONGTERM_STACKS:
-        return _longterm_table(report)
-    lines = [
-        f"VOT stack {report['stack']} on {report['dataset']['name']}",
-        "",
-        "| tracker | experiment | EAO | accuracy | robustness |",
-        "|---|---|---|---|---|",
-    ]
-    for name, per_exp in report["trackers"].items():
-        for exp, f in per_exp.items():
-            eao = f"{f['eao']:.4f}" if "eao" in f else "-"
-            rob = f"{f['robustness']:.4f}" if "robustness" in f else "-"
-            lines.append(f"| {name} | {exp} | {eao} | {f['accuracy']:.4f} | {rob} |")
-    return "\n".join(lines)
+        if isinstance(got, str):
+            out.not_scored[name] = got
+        else:
+            out.trackers[name] = got
+            out.folders[name] = tdir
+    return out

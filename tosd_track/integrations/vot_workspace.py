@@ -29,7 +29,7 @@ from ..config import load_config
 from ..datasets import load_vot
 from ..datasets.sequence import Sequence
 from ..errors import ConfigError, DatasetError
-from ..stack_scoring import LONGTERM_STACKS, MULTISTART_STACKS
+from ..experiments import DEFAULT_STACK, VOT_STACKS
 
 __all__ = ["DEFAULT_STACK", "MARKER", "STACK", "STACKS", "write_workspace"]
 
@@ -53,12 +53,10 @@ experiments:
       - type: supervised_eao_curve
 """
 
-DEFAULT_STACK = "vot2018/shortterm"
-
 #: the toolkit's own stack names a workspace can name (those our scorer knows): the default is
 #: written as the local ``stack.yaml`` above (its ``repetitions`` can be set); the others are
 #: named in ``config.yaml`` as the toolkit's ``vot/stack/<name>.yaml``
-STACKS: tuple[str, ...] = (DEFAULT_STACK, *MULTISTART_STACKS, *LONGTERM_STACKS)
+STACKS: tuple[str, ...] = VOT_STACKS
 
 # a manifest: path relative to the workspace -> "f" (file), "l" (symbolic link) or "d" (folder)
 _Entries = dict[str, str]
