@@ -83,7 +83,7 @@ def test_tracker_config_type_error_through_the_command(tmp_path: Path) -> None:
         ("interval = [-5, 100]", "interval must be [low, high] with 0 <= low < high"),
         ("interval = [100]", "interval must be a list of 2 ints, got [100]"),
         ('trackers = ["tosd:fusion", 1]', "trackers must be a list of strings"),
-        ('convention = "otb"', "convention must be one of 'vot', 'pysot', got 'otb'"),
+        ('convention = "otb"', "convention must be 'vot' or 'pysot', got 'otb'"),
         ("repetitions = 1.0", "repetitions must be an int, got 1.0"),
     ],
 )
@@ -212,7 +212,7 @@ def test_malformed_result_file_leaves_only_that_sequence_out(tmp_path: Path) -> 
     assert "; no speed for this sequence" in out.stderr  # a bad times file costs the speed only
     assert "A: 1 of 2 sequences scored" in out.stderr and "B: 2 of 2" in out.stderr
     report = score("otb", res, data=data)
-    assert report["trackers"]["A"]["not_scored"] == {
+    assert report["trackers"]["A"]["onepass"]["not_scored"] == {
         "Crossing": f"{bad}:2: expected 4 values x,y,w,h, got 'bad'"
     }
 

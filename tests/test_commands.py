@@ -143,8 +143,8 @@ def test_bench_otb_resume_failure_and_report(tmp_path: Path) -> None:
     out = cli(*args)
     assert out.returncode == 0, out.stderr
     report = json.loads((out_dir / "report.json").read_text())
-    fusion = report["trackers"]["tosd:fusion"]
-    assert fusion["sequences_scored"] == 2 and "C" in fusion["failed"]
+    fusion = report["trackers"]["tosd:fusion"]["onepass"]
+    assert fusion["sequences_scored"] == 2 and "C" in report["failed"]["tosd:fusion"]
     assert "0005.jpg: cannot decode image" in (out_dir / "logs/tosd-fusion/C.log").read_text()
     assert fusion["fps"] > 0 and len(fusion["success_curve"]) == 21
     assert (out_dir / "results/tosd-fusion/A.txt").is_file() and (
@@ -167,8 +167,9 @@ def test_bench_from_definition_file_and_vot(tmp_path: Path, vot_root: Path) -> N
     out = cli("bench", "--config", str(definition), "--workers", "1", "--summary")
     assert out.returncode == 0, out.stderr
     report = json.loads((tmp_path / "v/report.json").read_text())
-    t = report["trackers"]["tosd:fusion"]
+    t = report["trackers"]["tosd:fusion"]["baseline"]
     assert report["kind"] == "vot" and t["sequences_scored"] == 1 and t["convention"] == "vot"
+    assert report["stack"] == "vot2018/shortterm"
     first = (
         (tmp_path / "v/results/tosd-fusion/baseline/ball1/ball1_001.txt")
         .read_text()
@@ -193,8 +194,8 @@ def test_bench_compare_with_published(tmp_path: Path) -> None:
     )
     report = run_benchmark(cfg, log=lambda m: None)
     assert set(report["trackers"]) == {"cv:KCF", "Published"}
-    assert all(t["sequences_scored"] == 1 for t in report["trackers"].values())
-    assert report["trackers"]["Published"]["sr"] == pytest.approx(20 / 21)
+    assert all(t["onepass"]["sequences_scored"] == 1 for t in report["trackers"].values())
+    assert report["trackers"]["Published"]["onepass"]["sr"] == pytest.approx(20 / 21)
     assert any("restricted to the 1 sequences" in w for w in report["warnings"])
 
 
@@ -299,7 +300,7 @@ def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.Mo
         report = run_benchmark(cfg, RayExecutor(), log=lambda m: None)
     finally:
         ray.shutdown()
-    assert {t["sequences_scored"] for t in report["trackers"].values()} == {2}
+    assert {t["onepass"]["sequences_scored"] for t in report["trackers"].values()} == {2}
     local = run_benchmark(
         BenchConfig(
             kind="otb", data=data, trackers=("cv:KCF", "tosd:color"), out=tmp_path / "l", workers=1
@@ -307,4 +308,4 @@ def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.Mo
         log=lambda m: None,
     )
     for name in ("cv:KCF", "tosd:color"):  # the same boxes whichever executor ran them
-        assert report["trackers"][name]["sr"] == local["trackers"][name]["sr"]
+        assert report["trackers"][name]["onepass"]["sr"] == local["trackers"][name]["onepass"]["sr"]

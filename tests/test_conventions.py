@@ -249,8 +249,8 @@ def test_score_otb_under_pytracking_writes_its_name_and_figures(
         convention="pytracking",
         out=tmp_path / "out",
     )
-    assert report["convention"] == "pytracking"
-    got = report["trackers"]["SiamFC"]
+    assert report["experiments"]["onepass"]["convention"] == "pytracking"
+    got = report["trackers"]["SiamFC"]["onepass"]
     ref = MEASURED[("siamfc", "pytracking", "otb")]
     assert got["sr"] == pytest.approx(ref["sr"], abs=1e-6)
     assert got["norm_pr"] == pytest.approx(ref["norm_pr"], abs=1e-6)
@@ -258,7 +258,7 @@ def test_score_otb_under_pytracking_writes_its_name_and_figures(
 
     from jsonschema import validate
 
-    schema = Path(__file__).parents[1] / "tosd_track/schemas/report-v1.schema.json"
+    schema = Path(__file__).parents[1] / "tosd_track/schemas/report-v3.schema.json"
     validate(json.loads((tmp_path / "out/report.json").read_text()), json.loads(schema.read_text()))
 
 
@@ -274,10 +274,11 @@ def test_a_refused_sequence_is_left_out_with_the_reason(tmp_path: Path) -> None:
     (tmp_path / "res/T/Crossing.txt").write_text("10,10,20,20\n" * 3 + "nan,nan,nan,nan\n" * 3)
     (tmp_path / "res/T/Dog.txt").write_text("10,10,20,20\n" * 6)
     got10k = score("otb", tmp_path / "res", data=data, convention="got10k")
-    assert got10k["trackers"]["T"]["sequences_scored"] == 2  # got10k: NaN rows are misses
-    assert got10k["trackers"]["T"]["sequences"]["Crossing"]["pr"] == 0.5
+    t = got10k["trackers"]["T"]["onepass"]
+    assert t["sequences_scored"] == 2  # got10k: NaN rows are misses
+    assert t["sequences"]["Crossing"]["pr"] == 0.5
     pyt = score("otb", tmp_path / "res", data=data, convention="pytracking")
-    why = pyt["trackers"]["T"]["not_scored"]["Crossing"]
+    why = pyt["trackers"]["T"]["onepass"]["not_scored"]["Crossing"]
     assert why.endswith(
         "Crossing.txt: sequence Crossing, frame 4: prediction [nan, nan, nan, nan] "
         "(NaN or negative size boxes are not allowed by the pytracking convention)"

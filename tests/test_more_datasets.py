@@ -249,7 +249,7 @@ def test_uav123_names_sharing_a_key_stay_apart(tmp_path: Path) -> None:
         write_otb_result(res / "T", name, _boxes(251 if name == "car1_1" else 3))
     assert find_result_file(res / "T", "car1_1") == res / "T" / "car1_1.txt"
     report = score("uav123_10fps", res, data=tmp_path)
-    assert report["trackers"]["T"]["sequences_scored"] == 2
+    assert report["trackers"]["T"]["onepass"]["sequences_scored"] == 2
 
 
 def test_uav123_versions_and_uav20l(tmp_path: Path) -> None:
@@ -448,13 +448,13 @@ def test_score_with_unknown_ground_truth_frames(tmp_path: Path) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no RuntimeWarning from the NaN rows
         report = score("uav123", tmp_path / "res", data=tmp_path / "data")
-    t = report["trackers"]["Perfect"]
+    t = report["trackers"]["Perfect"]["onepass"]
     # got10k's ExperimentUAV123 leaves the 2 unknown (NaN) frames out: 10 of 10 counted frames
     assert t["success_curve"][0] == pytest.approx(1.0)
     assert t["n_frames"] == 12
     # pytracking's uav branch counts them as misses for success
     report = score("uav123", tmp_path / "res", data=tmp_path / "data", convention="pytracking")
-    assert report["trackers"]["Perfect"]["success_curve"][0] == pytest.approx(10 / 12)
+    assert report["trackers"]["Perfect"]["onepass"]["success_curve"][0] == pytest.approx(10 / 12)
 
 
 def test_cli_bench_and_score_on_a_uav123_sequence(tmp_path: Path) -> None:
@@ -476,7 +476,7 @@ def test_cli_bench_and_score_on_a_uav123_sequence(tmp_path: Path) -> None:
     assert "| cv:KCF |" in r.stdout
     assert len((out / "results/cv-KCF/car7.txt").read_text().splitlines()) == 12
     report = json.loads((out / "report.json").read_text())
-    assert report["trackers"]["cv:KCF"]["sequences_scored"] == 1
+    assert report["trackers"]["cv:KCF"]["onepass"]["sequences_scored"] == 1
     s = run_cli(
         "score",
         "uav123",
@@ -529,12 +529,12 @@ def test_real_dtb70_bench_and_score(tmp_path: Path) -> None:
         "dtb70", data, ("cv:KCF",), tmp_path / "bench", sequences=("Surfing06",), workers=1
     )
     report = run_benchmark(cfg, log=lambda m: None)
-    kcf = report["trackers"]["cv:KCF"]
+    kcf = report["trackers"]["cv:KCF"]["onepass"]
     assert kcf["sequences_scored"] == 1 and 0 < kcf["sr"] <= 1
     lines = (tmp_path / "bench/results/cv-KCF/Surfing06.txt").read_text().splitlines()
     assert len(lines) == 106
     again = score("dtb70", tmp_path / "bench" / "results", data=data)  # only Surfing06 has results
-    assert again["trackers"]["cv-KCF"]["sr"] == pytest.approx(kcf["sr"], abs=1e-12)
+    assert again["trackers"]["cv-KCF"]["onepass"]["sr"] == pytest.approx(kcf["sr"], abs=1e-12)
 
 
 def test_real_vot_folder_is_not_got10k() -> None:

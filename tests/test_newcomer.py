@@ -28,7 +28,7 @@ from tosd_track.runner import SupervisedSchedule
 
 from .conftest import REPO, write_otb_sequence
 
-SCHEMA = json.loads((REPO / "tosd_track/schemas/report-v1.schema.json").read_text())
+SCHEMA = json.loads((REPO / "tosd_track/schemas/report-v3.schema.json").read_text())
 # wide help lines: argparse would otherwise break `tosd:fusion-learned` at its hyphen
 ENV = {**os.environ, "COLUMNS": "500"}
 
@@ -151,7 +151,8 @@ def test_score_without_out_writes_the_report_to_out_score_kind(tmp_path: Path) -
     assert "report written to out/score-otb/report.json" in out.stderr
     report = json.loads((tmp_path / "out/score-otb/report.json").read_text())
     jsonschema.validate(report, SCHEMA)
-    assert report["trackers"]["Perfect"]["sr50"] == 1.0 and "init" not in report
+    assert report["trackers"]["Perfect"]["onepass"]["sr50"] == 1.0
+    assert "init" not in report["experiments"]["onepass"]
     assert (tmp_path / "out/score-otb/report.md").is_file()
 
 
@@ -215,7 +216,8 @@ def test_bench_vot_init_flag_and_key_are_recorded(tmp_path: Path, vot_root: Path
     for rule in ("vot", "pysot"):
         report = json.loads((tmp_path / rule / "report.json").read_text())
         jsonschema.validate(report, SCHEMA)
-        assert report["init"] == rule and report["trackers"]["cv:KCF"]["sequences_scored"] == 1
+        assert report["experiments"]["baseline"]["init"] == rule
+        assert report["trackers"]["cv:KCF"]["baseline"]["sequences_scored"] == 1
         lines = (tmp_path / rule / "results/cv-KCF/baseline/ball1/ball1_001.txt").read_text()
         boxes[rule] = np.array([float(v) for v in lines.splitlines()[1].split(",")])
     # KCF keeps the size it started with: the bounding rectangle of ball1's first polygon
@@ -250,7 +252,7 @@ def test_example_bench_two_trackers(tmp_path: Path) -> None:
     assert set(figures) == {"tosd:color", "cv:KCF"}, out.stdout
     report = json.loads((tmp_path / "b/report.json").read_text())
     assert float(figures["tosd:color"]) == pytest.approx(
-        report["trackers"]["tosd:color"]["sr"], abs=1e-3
+        report["trackers"]["tosd:color"]["onepass"]["sr"], abs=1e-3
     )
     assert 0.3 < float(figures["tosd:color"]) <= 1.0  # it follows the generated object
 

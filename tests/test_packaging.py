@@ -211,7 +211,7 @@ def test_installs_beside_pypi_trackers(wheel: Path, other: str, tmp_path: Path) 
     )
     assert bench.returncode == 0, bench.stderr
     report = json.loads((out / "report.json").read_text())
-    assert report["trackers"]["cv:CSRT"]["sequences_scored"] == 1
+    assert report["trackers"]["cv:CSRT"]["onepass"]["sequences_scored"] == 1
 
     # removing ours leaves theirs whole
     gone = _run(*pip, "uninstall", "-q", "-y", "tosd-track")

@@ -17,7 +17,7 @@ from tosd_track.results import write_otb_result
 
 jsonschema = pytest.importorskip("jsonschema")
 SCHEMA = json.loads(
-    (Path(__file__).resolve().parents[1] / "tosd_track/schemas/report-v1.schema.json").read_text()
+    (Path(__file__).resolve().parents[1] / "tosd_track/schemas/report-v3.schema.json").read_text()
 )
 
 
@@ -170,7 +170,7 @@ def test_missing_and_mismatched_results(tmp_path: Path) -> None:
     write_otb_result(tmp_path / "res/T", "s1", gt[:9])  # one line short, other case
     write_otb_result(tmp_path / "res/T", "S2", gt[:5])  # far too short
     report = score("otb", tmp_path / "res", gt=js, out=tmp_path / "out")
-    t = report["trackers"]["T"]
+    t = report["trackers"]["T"]["onepass"]
     assert t["sequences_scored"] == 2 and t["missing"] == ["S3"]
     assert "S2" in t["not_scored"]
     text = "\n".join(report["warnings"])
@@ -183,7 +183,7 @@ def test_missing_and_mismatched_results(tmp_path: Path) -> None:
 
 def test_published_otb_report(published: Path, tmp_path: Path) -> None:
     report = score("otb", published / "results/OTB100", gt=published / "OTB100.json", out=tmp_path)
-    siamfc = report["trackers"]["SiamFC"]
+    siamfc = report["trackers"]["SiamFC"]["onepass"]
     assert round(siamfc["sr"], 4) == 0.5868 and round(siamfc["pr"], 4) == 0.7716
     assert siamfc["sequences_scored"] == 100  # human4-2.txt and jogging_1.txt matched
     assert len(siamfc["success_curve"]) == 21 and len(siamfc["precision_curve"]) == 51
@@ -221,9 +221,9 @@ def test_published_vot_cli(
     assert out.returncode == 0, out.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     jsonschema.validate(report, SCHEMA)
-    sb = report["trackers"]["siamban"]
+    sb = report["trackers"]["siamban"]["baseline"]
     assert (round(sb["eao"], 4), round(sb["accuracy"], 4), sb["failures"]) == (eao, acc, 63)
-    ocean = report["trackers"]["Ocean"]
+    ocean = report["trackers"]["Ocean"]["baseline"]
     if convention == "vot":
         assert set(ocean["not_scored"]) == {"bag", "fish1"} and ocean["sequences_scored"] == 58
         assert "fish1_001.txt: 436 result lines for 366 ground-truth frames" in out.stderr

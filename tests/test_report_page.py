@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from tosd_track.evaluate import score
+from tosd_track.experiments import one_pass_stack
 from tosd_track.html_report import render_html_report, worst_frames
-from tosd_track.protocols import OnePass
 from tosd_track.report import write_report
 
 from .conftest import write_otb_sequence
@@ -124,12 +124,12 @@ def test_page_of_a_scored_otb_folder(tmp_path: Path) -> None:
     # the summary: one row per tracker, the name escaped, figures as in report.json
     rows = page.tables["summary-table"]
     assert [r[0] for r in rows] == list(report["trackers"]) == ["good", ODD]
-    assert rows[0][1] == f"{report['trackers']['good']['sr']:.4f}"
+    assert rows[0][1] == f"{report['trackers']['good']['onepass']['sr']:.4f}"
     assert "odd&lt;b&gt;&amp;&#39;tracker" in html and ODD not in html
     # one row per sequence, with both trackers' SR and PR and three thumbnails
     seq_rows = page.tables["sequence-table"]
     assert [r[0] for r in seq_rows] == ["A", "B"] and seq_rows[0][1] == "30"
-    b = report["trackers"]["good"]["sequences"]["B"]
+    b = report["trackers"]["good"]["onepass"]["sequences"]["B"]
     assert seq_rows[1][2] == f"{b['sr']:.3f} / {b['pr']:.3f}"
     thumbs = [s for s in page.images if s.startswith("data:image/jpeg;base64,")]
     plots = [s for s in page.images if s.startswith("data:image/svg+xml;base64,")]
@@ -190,12 +190,12 @@ def test_page_of_a_vot_report(tmp_path: Path) -> None:
     res.mkdir(parents=True)
     (res / "S_001.txt").write_text("\n".join(lines) + "\n")
     report = score("vot", tmp_path / "res", data=root, out=tmp_path / "out", interval=(5, 30))
-    assert report["trackers"]["T"]["failures"] == 1
+    assert report["trackers"]["T"]["baseline"]["failures"] == 1
     html = (tmp_path / "out/report.html").read_text(encoding="utf-8")
     page = _parse(html)
     assert page.tables["summary-table"][0][0] == "T"
     assert page.tables["sequence-table"][0][:2] == ["S", "40"]
-    a = report["trackers"]["T"]["sequences"]["S"]["accuracy"]
+    a = report["trackers"]["T"]["baseline"]["sequences"]["S"]["accuracy"]
     assert page.tables["sequence-table"][0][2] == f"{a:.3f} / 1"  # accuracy / failures
     assert 'alt="EAO curve"' in html and "attribute" not in html
     assert len([s for s in page.images if s.startswith("data:image/jpeg")]) == 3
@@ -206,12 +206,13 @@ def test_page_without_sequences_or_results(tmp_path: Path) -> None:
     """Existing callers of write_report (no sequences, no result folders) get a page too."""
     data, results = _otb(tmp_path)
     report = score("otb", results, data=data)
-    paths = write_report(report, tmp_path / "out", OnePass())
+    stack = one_pass_stack("otb")
+    paths = write_report(report, tmp_path / "out", stack)
     assert tmp_path / "out/report.html" in paths
     html = (tmp_path / "out/report.html").read_text(encoding="utf-8")
     assert "No sequences were given" in html
     assert "result folders were not given" in render_html_report(
-        report, OnePass(), sequences=OnePass().load(data)
+        report, stack, sequences=stack.load(data)
     )
 
 

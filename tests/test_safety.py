@@ -126,12 +126,12 @@ def test_a_dead_worker_is_a_failed_sequence_and_the_run_goes_on(tmp_path: Path) 
     os.kill(_children(proc.pid)[0], signal.SIGKILL)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0 and "Traceback" not in err, err
-    report = json.loads((out / "report.json").read_text())["trackers"]["tosd:fusion"]
-    assert list(report["failed"].values()) == [
-        f"worker process died (SIGKILL) (log: {out}/logs/tosd-fusion/"
-        f"{next(iter(report['failed']))}.log)"
+    full = json.loads((out / "report.json").read_text())
+    failed = full["failed"]["tosd:fusion"]
+    assert list(failed.values()) == [
+        f"worker process died (SIGKILL) (log: {out}/logs/tosd-fusion/{next(iter(failed))}.log)"
     ]
-    assert report["sequences_scored"] == 3
+    assert full["trackers"]["tosd:fusion"]["onepass"]["sequences_scored"] == 3
 
 
 def test_truncated_result_is_redone(tmp_path: Path) -> None:

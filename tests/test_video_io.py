@@ -381,7 +381,7 @@ def test_fps_is_frames_over_tracking_time_with_zero_and_tiny_times(tmp_path: Pat
               "--out", str(tmp_path / "s"))  # fmt: skip
     assert res.returncode == 0, res.stderr
     report = json.loads((tmp_path / "s/report.json").read_text())
-    t = report["trackers"]["T"]
+    t = report["trackers"]["T"]["baseline"]
     assert t["sequences"]["seq"]["fps"] == pytest.approx(20 / 0.196001, rel=1e-4)
     assert t["fps"] == pytest.approx(t["sequences"]["seq"]["fps"])
     assert 50 < t["fps"] < 150
