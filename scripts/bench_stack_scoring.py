@@ -491,7 +491,7 @@ def main() -> None:
             row["sequences"] = len(seqs)
             for label, repo in repos.items():
                 tin, report = in_process(repo, stack, results, data, args.repeats, tmp)
-                cmd = cli_command(stack, results, data, tmp / "out")
+                cmd = cli_command(stack, results, data, tmp / "out" / stack.replace("/", "-"))
                 tcold = (
                     np.nan
                     if args.no_cold

@@ -8,7 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any, TypeAlias
+from typing import TypeAlias
 
 from . import __version__
 from .errors import ConfigError, TosdError
@@ -37,19 +37,8 @@ _SCORE_CONVENTIONS = ("vot", "pysot", "got10k", "pytracking", "official", "offic
 
 #: the benchmark kinds (tosd_track.protocols.KINDS, which imports the dataset readers: too slow
 #: for --help); tests/test_more_datasets.py keeps the two equal
-_KINDS = (
-    "otb",
-    "vot",
-    "lasot",
-    "uav123",
-    "uav123_10fps",
-    "uav20l",
-    "dtb70",
-    "got10k",
-    "trackingnet",
-    "nfs",
-    "nfs240",
-    "tc128",
+_KINDS = tuple(
+    "otb vot lasot uav123 uav123_10fps uav20l dtb70 got10k trackingnet nfs nfs240 tc128".split()
 )
 
 
@@ -98,15 +87,11 @@ def _score(args: argparse.Namespace) -> int:
 
     out = args.out or str(default_out("score", args.kind, args.stack))
     report = score(
-        args.kind,
-        args.results,
-        data=args.data,
-        gt=args.gt,
-        convention=args.convention,
-        out=out,
-        stack=args.stack,
+        args.kind, args.results, args.data, args.gt, args.convention, out, stack=args.stack
     )
-    return _outcome(report, out, not args.summary)
+    from .report import print_outcome
+
+    return print_outcome(report, out, not args.summary)
 
 
 def _score_conventions(args: argparse.Namespace) -> int:
@@ -128,36 +113,6 @@ def _score_conventions(args: argparse.Namespace) -> int:
     for w in comparison.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(f"tables written to {os.path.join(out, 'conventions.md')}", file=sys.stderr)
-    return 0
-
-
-def _outcome(report: dict[str, Any], out: str, per_sequence: bool, bench: bool = False) -> int:
-    """Print a report's tables and warnings; 1 when a bench's every run failed."""
-    from .report import report_table
-
-    print(report_table(report, per_sequence=per_sequence), end="")
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    for name, per_exp in report["not_scored"].items():
-        for exp, why in per_exp.items():
-            print(f"warning: {name} not scored on {exp}: {why}", file=sys.stderr)
-    for name, runs in report["failed"].items():
-        for run, why in runs.items():
-            print(f"warning: {name} failed on {run}: {why}", file=sys.stderr)
-    if not bench:
-        for name, per_exp in report["trackers"].items():
-            for exp, t in per_exp.items():
-                if "sequences_scored" in t:
-                    print(
-                        f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} "
-                        "sequences scored"
-                        + (f" on {exp}" if len(report["experiments"]) > 1 else ""),
-                        file=sys.stderr,
-                    )
-    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
-    if bench and not report["trackers"]:
-        print(f"tosd-track: error: every run failed (logs in {out}/logs)", file=sys.stderr)
-        return 1
     return 0
 
 
@@ -197,7 +152,9 @@ def _bench(args: argparse.Namespace) -> int:
 
         executor = RayExecutor(args.ray_address)
     report = run_benchmark(cfg, executor)
-    return _outcome(report, str(cfg.out), not args.summary, bench=True)
+    from .report import print_outcome
+
+    return print_outcome(report, str(cfg.out), not args.summary, bench=True)
 
 
 def _pack(args: argparse.Namespace) -> int:

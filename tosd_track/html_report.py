@@ -340,6 +340,11 @@ def render_html_report(
     rows, thumbs_note = _sequences_section(
         view, sequences, reader, folders, colors, thumbs_per_sequence
     )
+    if reader is None:
+        thumbs_note = (
+            f"No thumbnails of the {main.name} experiment: only one-pass and supervised runs "
+            "give the boxes they are drawn from."
+        )
     tags = sorted({g for t in tr.values() for g in t.get("tags", {})})
     summaries = []
     for i, exp in enumerate(stack.experiments):

@@ -1,8 +1,8 @@
 """Success/precision plots (OTB) and EAO curves (VOT): PNG files, or SVG for the HTML page.
 
 The ``*_figure`` functions describe a figure (a tuple of :class:`~tosd_track.charts.Chart`
-panels) and leave drawing to the caller: :func:`plot_ope` and :func:`plot_eao` write the PNG
-files of ``write_report``, :func:`figure_svg` gives the SVG that :mod:`tosd_track.html_report`
+panels) and leave drawing to the caller: ``write_report`` writes the PNG files of each
+experiment's figures (:func:`tosd_track.charts.figure_png`), :func:`figure_svg` gives the SVG that :mod:`tosd_track.html_report`
 embeds. They are drawn by :mod:`tosd_track.charts`, not matplotlib, so that scoring starts and
 ends in well under a second. Each tracker keeps one colour (:func:`tracker_colors`, in the
 report's order) on every plot and on the page's thumbnails.
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -29,8 +28,6 @@ __all__ = [
     "f_figure",
     "figure_svg",
     "ope_figure",
-    "plot_eao",
-    "plot_ope",
     "pr_figure",
     "tracker_colors",
 ]
@@ -212,15 +209,3 @@ def f_figure(report: Mapping[str, Any], title: str = "F-score") -> Figure:
 def figure_svg(fig: Figure) -> bytes:
     """The figure as a standalone SVG document (text kept as text)."""
     return charts.figure_svg(fig)
-
-
-def plot_ope(report: Mapping[str, Any], out: Path) -> list[Path]:
-    """``success.png`` and ``precision.png``, trackers ranked by SR and PR as in OTB plots."""
-    return [
-        charts.figure_png(ope_figure(report, w), out / f"{w}.png") for w in ("success", "precision")
-    ]
-
-
-def plot_eao(report: Mapping[str, Any], out: Path) -> list[Path]:
-    """``eao.png``: expected average overlap against sequence length, the interval shaded."""
-    return [charts.figure_png(eao_figure(report), out / "eao.png")]

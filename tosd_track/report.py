@@ -36,7 +36,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import statistics
+import sys
 from collections.abc import Mapping
 from collections.abc import Sequence as Seq
 from pathlib import Path
@@ -62,6 +64,7 @@ __all__ = [
     "build_report",
     "experiment_view",
     "measures",
+    "print_outcome",
     "read_report",
     "report_table",
     "tracker_entries",
@@ -333,9 +336,9 @@ def _experiment_table(report: Mapping[str, Any], exp: str, per_sequence: bool) -
     tr = {n: t[exp] for n, t in report["trackers"].items() if exp in t}
     scalars = [m for m in measures(desc) if not m.curve]
     params = ", ".join(
-        f"{k} {v}"
+        f"{k} " + (", ".join(f"{a} {b}" for a, b in v.items()) if isinstance(v, dict) else f"{v}")
         for k, v in desc.items()
-        if k not in ("type", "analyses") and not isinstance(v, dict)
+        if k not in ("type", "analyses")
     )
     lines = [f"## {exp} ({desc['type']}{'; ' + params if params else ''})", ""]
     if not tr:
@@ -381,6 +384,36 @@ def report_table(report: Mapping[str, Any], per_sequence: bool = True) -> str:
     for exp in report["experiments"]:
         lines += _experiment_table(report, exp, per_sequence)
     return "\n".join(lines).rstrip() + "\n"
+
+
+def print_outcome(report: dict[str, Any], out: str, per_sequence: bool, bench: bool = False) -> int:
+    """Print a report's tables (stdout) and its warnings, the trackers not scored and the
+    runs that failed (stderr), as ``score`` and ``bench`` do; returns the exit status: 1 when
+    a bench's every run failed."""
+    print(report_table(report, per_sequence=per_sequence), end="")
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
+    for name, per_exp in report["not_scored"].items():
+        for exp, why in per_exp.items():
+            print(f"warning: {name} not scored on {exp}: {why}", file=sys.stderr)
+    for name, runs in report["failed"].items():
+        for run, why in runs.items():
+            print(f"warning: {name} failed on {run}: {why}", file=sys.stderr)
+    if not bench:
+        for name, per_exp in report["trackers"].items():
+            for exp, t in per_exp.items():
+                if "sequences_scored" in t:
+                    print(
+                        f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} "
+                        "sequences scored"
+                        + (f" on {exp}" if len(report["experiments"]) > 1 else ""),
+                        file=sys.stderr,
+                    )
+    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
+    if bench and not report["trackers"]:
+        print(f"tosd-track: error: every run failed (logs in {out}/logs)", file=sys.stderr)
+        return 1
+    return 0
 
 
 def write_report(
