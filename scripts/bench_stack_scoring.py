@@ -64,6 +64,7 @@ from tosd_track.integrations.vot_workspace import write_workspace  # noqa: E402
 from tosd_track.masks import MaskRegion  # noqa: E402
 from tosd_track.metrics.multistart import anchor_frames, run_frames  # noqa: E402
 from tosd_track.region_list import MASK, RegionList, region_binary, region_lines  # noqa: E402
+from tosd_track.report import upgrade_report  # noqa: E402
 
 ST, LT, V18 = "vot2020/shortterm", "vot2020/longterm", "vot2018"
 Item = int | NDArray[np.float64] | MaskRegion
@@ -304,7 +305,11 @@ def trackers_ini(ws: Path, n_trackers: int) -> None:
 _INPROCESS = """
 import json, sys, time, warnings
 warnings.simplefilter("ignore")
-from tosd_track.evaluate import score, score_stack
+from tosd_track.evaluate import score
+try:
+    from tosd_track.evaluate import score_stack
+except ImportError:  # a checkout from before report version 3
+    from tosd_track.stack_scoring import score_stack
 stack, results, data, out, repeats = sys.argv[1:6]
 def run():
     if stack == "vot2018":
@@ -373,6 +378,7 @@ def difference(
     stack: str, report: dict[str, Any], analysis: dict[str, Any], names: list[str]
 ) -> dict[str, float]:
     """The largest absolute difference between our figures and the toolkit's, by group."""
+    report = upgrade_report(report)  # an older checkout's report as this version's
     res = analysis["results"]
     worst: dict[str, float] = {}
 
@@ -432,7 +438,7 @@ def toolkit_time(vot: Path, ws: Path, names: list[str], repeats: int) -> tuple[f
 
 def headline(stack: str, report: dict[str, Any]) -> str:
     """One figure of tracker 0 (seeded, pinned by the smoke test)."""
-    t0 = report["trackers"]["T0"]
+    t0 = upgrade_report(report)["trackers"]["T0"]
     if stack == ST:
         return f"baseline EAO {t0['baseline']['eao']:.4f}, A {t0['baseline']['accuracy']:.4f}"
     if stack == LT:
@@ -508,7 +514,10 @@ def main() -> None:
                             f"{diff:.1e}{flag}"
                         )
             if "baseline" in row:
-                agree = same(row["ours"][2], row["baseline"][2])
+                agree = same(
+                    upgrade_report(row["ours"][2])["trackers"],
+                    upgrade_report(row["baseline"][2])["trackers"],
+                )
                 notes.append(f"{stack}: ours and baseline reports {'equal' if agree else 'DIFFER'}")
             notes.append(f"{stack}: tracker T0 {headline(stack, row['ours'][2])}")
             rows.append(row)
