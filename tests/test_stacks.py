@@ -116,6 +116,9 @@ def test_cli_refuses_options_that_do_not_apply(
     _one_line_refusal(run_cli(*bench, "--init", "pysot"), "--init does not apply", "onepass")
     _one_line_refusal(run_cli(*bench, "--repetitions", "3"), "--repetitions does not apply")
     _one_line_refusal(run_cli(*bench, "--ray-address", "auto"), "--ray-address applies to")
+    _one_line_refusal(
+        run_cli(*bench, "--executor", "ray", "--workers", "2"), "--workers does not apply"
+    )
     stack = ["bench", "vot", str(vot_root), "--trackers", "cv:KCF", "--out", str(out)]
     stack += ["--stack", "vot2020/shortterm"]
     for flag, value in (("--convention", "pysot"), ("--init", "pysot"), ("--repetitions", "3")):

@@ -121,6 +121,8 @@ def _bench(args: argparse.Namespace) -> int:
 
     if args.ray_address is not None and args.executor != "ray":
         raise ConfigError("--ray-address applies to --executor ray only")
+    if args.workers is not None and args.executor == "ray":
+        raise ConfigError("--workers does not apply to --executor ray (one CPU per run)")
     flags = {
         "kind": args.kind,
         "data": args.data,

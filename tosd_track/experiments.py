@@ -1,6 +1,6 @@
 """Stacks as data: each stack lists its experiments and, with each, its analyses (as
 vot-toolkit 0.7.4's ``vot/stack/<year>/<name>.yaml`` do), and every stack runs and scores
-through the same code (:func:`tosd_track.stack_scoring.score_stack`, ``bench``, ``score``).
+through the same code (:func:`tosd_track.evaluate.score_stack`, ``bench``, ``score``).
 
 * ``onepass``: OTB's one-pass evaluation (:class:`~tosd_track.protocols.OnePass`), on any
   one-pass dataset kind (:func:`one_pass_stack`);
@@ -50,6 +50,7 @@ __all__ = [
     "DEFAULT_STACK",
     "ONE_PASS_STACK",
     "STACKS",
+    "VOT_STACKS",
     "Experiment",
     "Multistart",
     "Stack",
