@@ -313,7 +313,7 @@ def test_report_files_are_replaced_together_or_not_at_all(
         score("otb", results, data=data, out=out)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched or left
     monkeypatch.undo()
-    paths = write_report(score("otb", results, data=data), out, one_pass_stack(), plots=True)
+    paths = write_report(score("otb", results, data=data), out, one_pass_stack("otb"), plots=True)
     assert all(p.parent == out and p.is_file() for p in paths)
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     assert all(after[n] != before[n] for n in ("report.json", "report.md", "report.html"))
