@@ -22,7 +22,7 @@ import pytest
 from tosd_track.annotate import VideoWriter
 from tosd_track.errors import TrackerStateError
 from tosd_track.outputs import MANIFEST_NAME
-from tosd_track.report import md_cell, ope_table
+from tosd_track.report import md_cell, report_table
 
 from .conftest import write_otb_sequence
 from .test_commands import EXE, _one_line_error, cli
@@ -468,7 +468,7 @@ def test_tracker_names_are_escaped_in_the_tables(tmp_path: Path) -> None:
             r.startswith("| new\\nline |") for r in rows
         )
     report = json.loads((out / "report.json").read_text())
-    assert "| a\\|b |" in ope_table(report)
+    assert "| a\\|b |" in report_table(report)
 
 
 class _GatedSegmenter:
