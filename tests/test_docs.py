@@ -90,8 +90,15 @@ class Block:
         return extra
 
     @property
+    def name(self) -> str:
+        """The page's path from the repository root."""
+        return (
+            str(self.page.relative_to(REPO)) if self.page.is_relative_to(REPO) else self.page.name
+        )
+
+    @property
     def where(self) -> str:
-        return f"{self.page.relative_to(REPO)}:{self.line}"
+        return f"{self.name}:{self.line}"
 
     def commands(self) -> list[tuple[int, str]]:
         """(line, command) for each command, continuation lines joined, comments kept."""
@@ -186,7 +193,7 @@ def test_command_runs(block: Block, tmp_path: Path) -> None:
     cwd = _checkout_copy(tmp_path)
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     for line, command in commands:
-        where = f"{block.page.relative_to(REPO)}:{line}"
+        where = f"{block.name}:{line}"
         argv = _argv(command, block, where)
         try:
             out = subprocess.run(
@@ -249,3 +256,41 @@ def test_readme_is_short_and_links_every_docs_page() -> None:
     assert len(text.splitlines()) <= README_MAX_LINES
     for page in PAGES[1:]:
         assert f"(docs/{page.name}" in text, f"the README does not link docs/{page.name}"
+
+
+def test_the_reader_joins_lines_and_applies_markers(tmp_path: Path) -> None:
+    page = tmp_path / "page.md"
+    page.write_text(
+        "Text.\n\n"
+        "<!-- docs-test: slow; append --steps 2; append bench: --sequences A B -->\n"
+        "```bash\n"
+        "# a comment line\n"
+        "tosd-track bench otb DATA \\\n"
+        "    --trackers cv:KCF   # a trailing comment\n"
+        "python scripts/train.py --steps 800\n"
+        "```\n\n"
+        "```text\n"
+        "not a command\n"
+        "```\n"
+    )
+    bash, text = read_blocks(page)
+    assert (bash.line, bash.language, text.language) == (4, "bash", "text")
+    assert "slow" in bash.options and text.mark == ""
+    (l1, c1), (l2, c2) = bash.commands()
+    assert (l1, l2) == (6, 8)
+    tail = ["--steps", "2", "--sequences", "A", "B"]
+    assert _argv(c1, bash, "x")[1:] == ["bench", "otb", "DATA", "--trackers", "cv:KCF", *tail]
+    assert _argv(c2, bash, "x")[1:] == ["scripts/train.py", "--steps", "800", "--steps", "2"]
+    for shell in ("cd out && ls", "ls | head", "echo $HOME", "ls > x"):
+        with pytest.raises(AssertionError, match="needs a shell"):
+            _argv(shell, text, "x")
+    assert _argv('python -c "import os; print(1)"', text, "x")[1:] == [
+        "-c",
+        "import os; print(1)",
+    ]
+    page.write_text("<!-- docs-test: append --x -->\n```text\nls\n```\n")
+    with pytest.raises(AssertionError, match="must precede"):
+        read_blocks(page)
+    page.write_text("<!-- docs-test: fast -->\n```bash\nls\n```\n")
+    with pytest.raises(AssertionError, match="unknown marker"):
+        _ = read_blocks(page)[0].options
