@@ -3,16 +3,21 @@
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import json
 import math
 import struct
 import tempfile
 import time
+import typing
 import warnings
+import zipfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -21,8 +26,12 @@ from tosd_track.benchmark import BenchConfig
 from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_otb_sequence, load_pysot_json, load_vot_sequence
 from tosd_track.errors import TosdError
+from tosd_track.metrics.mask_raster import toolkit_overlaps
+from tosd_track.region_list import RegionList
 from tosd_track.results import read_otb_result, read_vot_result
+from tosd_track.results.multistart import read_region_file
 from tosd_track.results.otb import read_times
+from tosd_track.submission import check_archive
 
 from .conftest import write_images
 
@@ -120,6 +129,133 @@ def test_vot_result_binary(work: Path, data: bytes) -> None:
     _accepts(lambda: read_vot_result(path))
 
 
+# the toolkit's binary trajectories (multistart and unsupervised runs): every region type,
+# float32 extremes, masks of any size and run-length code, counts that lie, unknown types
+mask_frame = st.tuples(
+    st.integers(-(2**15), 2**15 - 1),
+    st.integers(-(2**15), 2**15 - 1),
+    st.integers(0, 2**16 - 1),
+    st.integers(0, 2**16 - 1),
+    st.lists(st.integers(0, 2**16 - 1), max_size=8),
+    st.one_of(st.none(), st.integers(0, 2**16 - 1)),
+).map(
+    lambda t: struct.pack(
+        f"<BhhHHH{len(t[4])}H", 3, *t[:4], len(t[4]) if t[5] is None else t[5], *t[4]
+    )
+)
+region_frame = st.one_of(
+    frame,
+    mask_frame,
+    st.lists(st.floats(width=32), min_size=6, max_size=12).map(
+        lambda v: struct.pack(f"<BH{len(v) // 2 * 2}f", 2, len(v) // 2, *v[: len(v) // 2 * 2])
+    ),
+    st.integers(4, 255).map(lambda k: bytes([k])),
+)
+region_trajectory = st.tuples(
+    st.one_of(st.none(), st.integers(0, 2**32 - 1)), st.lists(region_frame, max_size=8)
+).map(lambda t: struct.pack("<hI", 1, len(t[1]) if t[0] is None else t[0]) + b"".join(t[1]))
+
+
+def _read_and_score(path: Path) -> None:
+    """Read a trajectory file as ``score vot --stack`` does and count its overlaps against a
+    rectangle ground truth in a 32x24 image: each in [0, 1] (or NaN)."""
+    regions = read_region_file(path)
+    truth = RegionList.build([np.array([4.0, 4.0, 10.0, 8.0])] * len(regions))
+    overlaps = toolkit_overlaps(regions, truth, (32, 24))
+    assert overlaps.shape == (len(regions),)
+    assert (np.isnan(overlaps) | ((overlaps >= 0) & (overlaps <= 1))).all(), overlaps
+
+
+@FUZZ
+@given(data=st.one_of(region_trajectory, st.binary(max_size=120)))
+def test_region_binary_read_and_scored(work: Path, data: bytes) -> None:
+    _accepts(lambda: _read_and_score(_write(work / "seq_00000000.bin", data)))
+
+
+mask_line = st.lists(st.integers(-3, 40).map(str), min_size=4, max_size=9).map(
+    lambda vs: "m" + ",".join(vs)
+)
+
+
+# rectangles and polygons of any floats (NaN, infinities, 1e308), the shapes scoring meets
+shape_line = st.lists(st.floats(), min_size=4, max_size=8).map(
+    lambda v: ",".join(map(str, v[: 4 if len(v) < 6 else len(v) // 2 * 2]))
+)
+
+
+@FUZZ
+@given(data=st.lists(st.one_of(region_line, mask_line, shape_line), max_size=6).map("\n".join))
+def test_region_text_read_and_scored(work: Path, data: str) -> None:
+    _accepts(lambda: _read_and_score(_write(work / "seq_00000000.txt", data)))
+
+
+# submission archives for `pack --check`: entries under the names the server expects and others,
+# bodies of numeric text, every compression, and bytes of the zip changed anywhere
+SEQ = "GOT-10k_Test_000001"
+ENTRY_NAMES = [f"{SEQ}/{SEQ}_00{k}.txt" for k in (1, 2, 3)] + [
+    f"{SEQ}/{SEQ}_time.txt",
+    f"{SEQ}.txt",
+    f"t/{SEQ}/{SEQ}_001.txt",
+    f"{SEQ}/",
+]
+GOOD_BOXES = b"1,2,3,4\n1.5,2,3,4\n1,2,3,4.25\n"
+entry_body = st.one_of(
+    st.just(GOOD_BOXES),
+    st.just(b"0.01\n0.02\n0.5\n"),
+    any_text.map(lambda t: t.encode("utf-8", "surrogatepass")),
+    st.binary(max_size=80),
+)
+entry_name = st.one_of(
+    st.sampled_from(ENTRY_NAMES),
+    st.text(
+        st.characters(exclude_categories=["Cs"], exclude_characters="\x00"), min_size=1, max_size=8
+    ),
+)
+COMPRESSIONS = [zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED, zipfile.ZIP_BZIP2, zipfile.ZIP_LZMA]
+
+
+def _zip_bytes(
+    entries: dict[str, bytes], compression: int, changes: list[tuple[int, int]]
+) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression) as z:
+        for name, body in entries.items():
+            z.writestr(name, body)
+    raw = bytearray(buf.getvalue())
+    for at, value in changes:
+        raw[at % len(raw)] = value
+    return bytes(raw)
+
+
+archive_bytes = st.builds(
+    _zip_bytes,
+    st.dictionaries(entry_name, entry_body, max_size=6),
+    st.sampled_from(COMPRESSIONS),
+    st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 255)), max_size=3),
+)
+
+
+@pytest.fixture(scope="module")
+def got_test(work: Path) -> Path:
+    seq = work / "got" / SEQ
+    write_images(seq, range(1, 4), digits=8)
+    (seq / "groundtruth.txt").write_text("1,2,3,4\n")
+    (work / "got" / "list.txt").write_text(f"{SEQ}\n")
+    return work / "got"
+
+
+@FUZZ
+@given(data=st.one_of(archive_bytes, st.binary(max_size=200)))
+def test_submission_archive_check(work: Path, got_test: Path, data: bytes) -> None:
+    path = _write(work / "sub.zip", data)
+
+    def check() -> None:
+        result = check_archive("got10k", path, got_test)
+        assert all("\n" not in p and p.startswith(f"{path}: ") for p in result.problems)
+
+    _accepts(check)
+
+
 json_value = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
     lambda inner: (
@@ -202,14 +338,86 @@ def _toml(keys: list[str]) -> st.SearchStrategy[str]:
 
 
 TRACKER_KEYS = [f for f in TrackerConfig.__dataclass_fields__]
+TRACKER_FIELDS = {f.name: f for f in dataclasses.fields(TrackerConfig)}
 BENCH_KEYS = [f for f in BenchConfig.__dataclass_fields__ if f not in ("kind", "data")]
 
 
 @FUZZ
-@given(text=st.one_of(_toml(TRACKER_KEYS), any_text, st.binary(max_size=80)))
+@given(text=st.one_of(_toml([*TRACKER_KEYS, "base"]), any_text, st.binary(max_size=80)))
 def test_tracker_toml(work: Path, text: str | bytes) -> None:
     path = _write(work / "t.toml", text)
     _accepts(lambda: load_config(path))
+
+
+# issue 28 item 9: huge values (search_factor = 1e6, template_px = 100000, color_bins =
+# [1e5, 1e5, 1e5], dsst_scales = 1000000001, ...) are refused when read, before any frame
+huge_number = st.one_of(
+    st.integers(1_000_001, 2**63 - 1), st.floats(1e6, 1e308), st.integers(-(2**63), -1)
+)
+huge_value = st.one_of(huge_number, st.lists(huge_number, min_size=3, max_size=3))
+huge_toml = st.dictionaries(st.sampled_from(TRACKER_KEYS), huge_value, min_size=1, max_size=4)
+
+
+@FUZZ
+@given(values=huge_toml)
+def test_tracker_toml_huge_values_are_refused(work: Path, values: dict[str, Any]) -> None:
+    path = _write(work / "h.toml", "".join(f"{k} = {_toml_value(v)}\n" for k, v in values.items()))
+    with pytest.raises(TosdError) as exc:
+        load_config(path)
+    assert "\n" not in str(exc.value) and str(exc.value).startswith(f"{path}: ")
+
+
+def _in_range(name: str) -> st.SearchStrategy[Any]:
+    """Any value field ``name`` declares acceptable (a choice, a number in its range)."""
+    f = TRACKER_FIELDS[name]
+    hint = typing.get_type_hints(TrackerConfig)[name]
+    if typing.get_origin(hint) is Literal:
+        return st.sampled_from([a for a in typing.get_args(hint) if a not in ("xfeat", "learned")])
+    if isinstance(f.default, bool):
+        return st.booleans()
+    r = f.metadata["range"]
+    if isinstance(f.default, tuple):
+        return st.tuples(*[st.integers(int(r.lo), int(r.hi))] * 3)
+    if isinstance(f.default, int):
+        return st.integers(int(r.lo), int(r.hi))
+    return st.floats(r.lo, r.hi, exclude_min=r.lo_open)
+
+
+SETTABLE = [
+    k
+    for k, f in TRACKER_FIELDS.items()
+    if "range" in f.metadata
+    or isinstance(f.default, bool)
+    or typing.get_origin(typing.get_type_hints(TrackerConfig)[k]) is Literal
+]
+
+
+@settings(max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    values=st.lists(st.sampled_from(SETTABLE), min_size=1, max_size=5, unique=True).flatmap(
+        lambda keys: st.fixed_dictionaries({k: _in_range(k) for k in keys})
+    )
+)
+def test_any_config_in_range_tracks(values: dict[str, Any]) -> None:
+    """A configuration inside the declared ranges is refused only for a relation between its
+    keys (a TosdError); otherwise it tracks without an exception or a numeric warning."""
+    import numpy as np
+
+    from tosd_track.tracker import Tracker
+
+    try:
+        cfg = dataclasses.replace(TrackerConfig(), **values)
+    except TosdError:
+        return
+    rng = np.random.default_rng(0)
+    frames = [rng.integers(0, 255, (48, 64, 3), dtype=np.uint8) for _ in range(3)]
+    with warnings.catch_warnings():  # an overflow or a division by zero: a range too wide
+        warnings.simplefilter("error", RuntimeWarning)
+        tracker = Tracker(cfg)
+        tracker.init(frames[0], (20.0, 14.0, 16.0, 12.0))
+        for f in frames[1:]:
+            r = tracker.update(f)
+            assert 0 <= r.score <= 1
 
 
 @FUZZ
@@ -246,11 +454,14 @@ def _megabyte(line: str) -> str:
         ("nested json", "[" * (MB // 2) + "]" * (MB // 2), load_pysot_json),
     ],
 )
-def test_one_megabyte_in_under_two_seconds(
+def test_one_megabyte_in_linear_time(
     work: Path, name: str, text: str, read: Callable[[Path], Any]
 ) -> None:
     path = _write(work / f"big_{read.__name__}.txt", text)
     assert path.stat().st_size >= MB // 2
     start = time.perf_counter()
     _accepts(lambda: read(path))
-    assert time.perf_counter() - start < 2.0, name
+    # about 0.3-1 s alone; 2 s failed with the load at 10 on 2 cores (vot result: 2.4 s). A
+    # reader quadratic in the lines would take minutes: 15 s tells one apart with room.
+    took = time.perf_counter() - start
+    assert took < 15.0, f"{name}: {took:.1f} s for 1 MB"

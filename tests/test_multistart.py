@@ -11,6 +11,8 @@ workspace on the VOT2020-like copy of ``../shared/data/vot`` made by
 from __future__ import annotations
 
 import json
+import math
+import struct
 from pathlib import Path
 
 import cv2
@@ -29,8 +31,14 @@ from tosd_track.metrics.multistart import (
     run_frames,
 )
 from tosd_track.multistart_run import run_multistart, write_multistart_runs
-from tosd_track.region_list import RegionList
-from tosd_track.results.multistart import read_multistart_runs, write_multistart_run
+from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+from tosd_track.results import read_vot_result
+from tosd_track.results.multistart import (
+    read_multistart_runs,
+    read_region_file,
+    write_multistart_run,
+)
+from tosd_track.stack_scoring import score_stack
 from tosd_track.tracker import TrackResult
 
 from .conftest import run_cli, shared_path
@@ -217,13 +225,14 @@ def test_score_vot_stack_command(vot2020_like: Path, tmp_path: Path) -> None:
     done = run_cli(*args, "--data", str(vot2020_like), "--out", str(out))
     assert done.returncode == 0, done.stderr
     report = json.loads((out / "report.json").read_text())
-    assert report["schema"] == "tosd-track-stack-report" and report["stack"] == "vot2020/shortterm"
+    assert report["schema"] == "tosd-track-report" and report["stack"] == "vot2020/shortterm"
     for tracker, (eao, acc, rob, _, _) in TOOLKIT.items():
         f = report["trackers"][tracker]["baseline"]
         np.testing.assert_allclose(
             [f["eao"], f["accuracy"], f["robustness"]], [eao, acc, rob], atol=1e-9
         )
-    assert "| masks | baseline | 0.1565 | 0.8522 | 0.8830 |" in done.stdout
+    assert "## baseline (multistart)" in done.stdout
+    assert "| masks | 0.1565 | 0.8522 | 0.8830 |" in done.stdout
     # results of another stack (VOT2018's supervised files): one line naming a missing run
     sup = tmp_path / "sup" / "t" / "baseline" / "bag"
     sup.mkdir(parents=True)
@@ -244,3 +253,90 @@ def test_multistart_results_scored_as_supervised_say_so(vot2020_like: Path, tmp_
     assert done.returncode == 2
     assert "a multistart (VOT2020+) run, not a supervised one" in done.stderr
     assert "--stack vot2020/shortterm" in done.stderr and "Traceback" not in done.stderr
+
+
+def _rectangles_bin(rows: list[tuple[float, float, float, float]]) -> bytes:
+    """A binary trajectory: the initialisation code, then one rectangle a frame."""
+    head = struct.pack("<hI", 1, len(rows) + 1) + struct.pack("<BI", 0, 1)
+    return head + b"".join(struct.pack("<Bffff", 1, *r) for r in rows)
+
+
+def test_non_finite_regions_read_alike_in_bin_and_txt(tmp_path: Path) -> None:
+    """NaN: unknown (code 0) in both forms, as the toolkit's text reader reads it; infinity:
+    an error naming the frame or line (issue 28, 7)."""
+    rows = [(10.0, 10.0, 20.0, 20.0), (math.nan, 10.0, 20.0, 20.0), (1e30, 1e30, 1e30, 1e30)]
+    (tmp_path / "a.bin").write_bytes(_rectangles_bin(rows))
+    (tmp_path / "a.txt").write_text("1\n" + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    b, t = read_region_file(tmp_path / "a.bin"), read_region_file(tmp_path / "a.txt")
+    assert b.kinds.tolist() == t.kinds.tolist() == [SPECIAL, RECTANGLE, SPECIAL, RECTANGLE]
+    assert b.codes.tolist() == t.codes.tolist() == [1, 0, 0, 0]
+    np.testing.assert_allclose(b.params, t.params, rtol=1e-6)
+    (tmp_path / "b.bin").write_bytes(_rectangles_bin([rows[0], (1.0, 2.0, math.inf, 4.0)]))
+    (tmp_path / "b.txt").write_text("1\n10,10,20,20\n1,2,-inf,4\n")
+    with pytest.raises(ResultFormatError, match=r"b\.bin: frame 3: infinite coordinate"):
+        read_region_file(tmp_path / "b.bin")
+    with pytest.raises(ResultFormatError, match=r"b\.txt:3: infinite value in '1,2,-inf,4'"):
+        read_region_file(tmp_path / "b.txt")
+
+
+def test_score_stack_on_non_finite_bin_rectangles(tmp_path: Path) -> None:
+    make_vot2020_like(shared_path("vot"), tmp_path / "data", sequences=["ball1"])
+    good = (10.0, 10.0, 20.0, 20.0)
+    reports = {}
+    for name, bad in (("nan", math.nan), ("inf", math.inf), ("txt", math.nan)):
+        run = tmp_path / name / "t" / "unsupervised" / "ball1"
+        run.mkdir(parents=True)
+        rows = [good] * 50 + [(bad, 10.0, 20.0, 20.0)] + [good] * 53
+        if name == "txt":
+            text = "1\n" + "".join(",".join(map(str, r)) + "\n" for r in rows)
+            (run / "ball1_001.txt").write_text(text)
+        else:
+            (run / "ball1_001.bin").write_bytes(_rectangles_bin(rows))
+        args = ["score", "vot", "--stack", "vot2020/shortterm", "--results", str(tmp_path / name)]
+        done = run_cli(*args, "--data", str(tmp_path / "data"), "--out", str(tmp_path / f"o{name}"))
+        assert "Traceback" not in done.stderr, done.stderr
+        if name == "inf":
+            assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+            assert "ball1_001.bin: frame 52: infinite coordinate in a rectangle" in done.stderr
+        else:
+            assert done.returncode == 0, done.stderr
+            reports[name] = json.loads((tmp_path / f"o{name}" / "report.json").read_text())
+    assert reports["nan"]["trackers"] == reports["txt"]["trackers"]
+
+
+def test_supervised_runs_refuse_an_infinity_in_bin_as_in_txt(tmp_path: Path) -> None:
+    """``score vot`` (supervised): a .bin infinity was scored while the same .txt row was
+    refused; both are refused now, naming the frame or line; NaN reads alike in both."""
+    rows = [(10.0, 10.0, 20.0, 20.0), (math.inf, 10.0, 20.0, 20.0)]
+    (tmp_path / "s_001.bin").write_bytes(_rectangles_bin(rows))
+    (tmp_path / "s_001.txt").write_text("1\n10,10,20,20\ninf,10,20,20\n")
+    with pytest.raises(ResultFormatError, match=r"s_001\.bin: frame 3: infinite coordinate"):
+        read_vot_result(tmp_path / "s_001.bin")
+    with pytest.raises(ResultFormatError, match=r"s_001\.txt:3: infinite value"):
+        read_vot_result(tmp_path / "s_001.txt")
+    (tmp_path / "n_001.bin").write_bytes(_rectangles_bin([rows[0], (math.nan, 1.0, 2.0, 3.0)]))
+    (tmp_path / "n_001.txt").write_text("1\n10,10,20,20\nnan,1,2,3\n")
+    b, t = read_vot_result(tmp_path / "n_001.bin"), read_vot_result(tmp_path / "n_001.txt")
+    np.testing.assert_array_equal(b.codes, t.codes)
+    np.testing.assert_array_equal(b.regions, t.regions)
+
+
+def test_stack_report_and_plots_replaced_together(
+    vot2020_like: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A stack report whose plots fail leaves the previous report.json and plots as they were
+    (issue 28, 8: the report's files are replaced together or not at all)."""
+    write_runs(vot2020_like, tmp_path / "results")
+    out = tmp_path / "out"
+    score_stack("vot2020/shortterm", tmp_path / "results", vot2020_like, out=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert "report.json" in before and any(n.endswith(".png") for n in before)
+    write_runs(vot2020_like, tmp_path / "results", seed=8)  # other figures
+
+    def broken(*args: object, **kwargs: object) -> list[Path]:
+        raise RuntimeError("a plot failed")
+
+    monkeypatch.setattr("tosd_track.stack_scoring.write_stack_plots", broken)
+    with pytest.raises(RuntimeError, match="a plot failed"):
+        score_stack("vot2020/shortterm", tmp_path / "results", vot2020_like, out=out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 from tosd_track.evaluate import score
+from tosd_track.experiments import one_pass_stack
 from tosd_track.html_report import render_html_report, worst_frames
-from tosd_track.protocols import OnePass
 from tosd_track.report import write_report
 
-from .conftest import write_otb_sequence
+from .conftest import run_cli, write_otb_sequence
 
 CHROMIUM = Path("/usr/bin/chromium")
 # a tracker folder name that HTML must escape
@@ -124,12 +124,12 @@ def test_page_of_a_scored_otb_folder(tmp_path: Path) -> None:
     # the summary: one row per tracker, the name escaped, figures as in report.json
     rows = page.tables["summary-table"]
     assert [r[0] for r in rows] == list(report["trackers"]) == ["good", ODD]
-    assert rows[0][1] == f"{report['trackers']['good']['sr']:.4f}"
+    assert rows[0][1] == f"{report['trackers']['good']['onepass']['sr']:.4f}"
     assert "odd&lt;b&gt;&amp;&#39;tracker" in html and ODD not in html
     # one row per sequence, with both trackers' SR and PR and three thumbnails
     seq_rows = page.tables["sequence-table"]
     assert [r[0] for r in seq_rows] == ["A", "B"] and seq_rows[0][1] == "30"
-    b = report["trackers"]["good"]["sequences"]["B"]
+    b = report["trackers"]["good"]["onepass"]["sequences"]["B"]
     assert seq_rows[1][2] == f"{b['sr']:.3f} / {b['pr']:.3f}"
     thumbs = [s for s in page.images if s.startswith("data:image/jpeg;base64,")]
     plots = [s for s in page.images if s.startswith("data:image/svg+xml;base64,")]
@@ -190,12 +190,12 @@ def test_page_of_a_vot_report(tmp_path: Path) -> None:
     res.mkdir(parents=True)
     (res / "S_001.txt").write_text("\n".join(lines) + "\n")
     report = score("vot", tmp_path / "res", data=root, out=tmp_path / "out", interval=(5, 30))
-    assert report["trackers"]["T"]["failures"] == 1
+    assert report["trackers"]["T"]["baseline"]["failures"] == 1
     html = (tmp_path / "out/report.html").read_text(encoding="utf-8")
     page = _parse(html)
     assert page.tables["summary-table"][0][0] == "T"
     assert page.tables["sequence-table"][0][:2] == ["S", "40"]
-    a = report["trackers"]["T"]["sequences"]["S"]["accuracy"]
+    a = report["trackers"]["T"]["baseline"]["sequences"]["S"]["accuracy"]
     assert page.tables["sequence-table"][0][2] == f"{a:.3f} / 1"  # accuracy / failures
     assert 'alt="EAO curve"' in html and "attribute" not in html
     assert len([s for s in page.images if s.startswith("data:image/jpeg")]) == 3
@@ -206,12 +206,13 @@ def test_page_without_sequences_or_results(tmp_path: Path) -> None:
     """Existing callers of write_report (no sequences, no result folders) get a page too."""
     data, results = _otb(tmp_path)
     report = score("otb", results, data=data)
-    paths = write_report(report, tmp_path / "out", OnePass())
+    stack = one_pass_stack("otb")
+    paths = write_report(report, tmp_path / "out", stack)
     assert tmp_path / "out/report.html" in paths
     html = (tmp_path / "out/report.html").read_text(encoding="utf-8")
     assert "No sequences were given" in html
     assert "result folders were not given" in render_html_report(
-        report, OnePass(), sequences=OnePass().load(data)
+        report, stack, sequences=stack.load(data)
     )
 
 
@@ -275,3 +276,45 @@ def test_page_in_headless_chromium(tmp_path: Path) -> None:
             if "CONSOLE" in line or "Uncaught" in line or "Content Security Policy" in line
         ]
         assert not console, console
+
+
+@pytest.mark.parametrize("line", ["1e308,1e308,1e308,1e308", "1e10,1e10,10,10", "-1e300,5,1e300,9"])
+def test_huge_boxes_never_break_the_page(tmp_path: Path, line: str) -> None:
+    """Issue 28, 8: boxes far outside the frame are drawn clipped (OpenCV takes 32-bit
+    coordinates); the command exits 0 with the whole report."""
+    data, results = _otb(tmp_path)
+    n = len((results / "good" / "A.txt").read_text().splitlines())
+    first = (results / "good" / "A.txt").read_text().splitlines()[0]
+    (results / "good" / "A.txt").write_text(first + "\n" + f"{line}\n" * (n - 1))
+    out = tmp_path / "o"
+    done = run_cli(
+        "score", "otb", "--results", str(results), "--data", str(data), "--out", str(out)
+    )
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    page = _parse((out / "report.html").read_text(encoding="utf-8"))
+    assert len([s for s in page.images if s.startswith("data:image/jpeg;base64,")]) == 6
+
+
+def test_report_files_are_replaced_together_or_not_at_all(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    data, results = _otb(tmp_path)
+    out = tmp_path / "out"
+    score("otb", results, data=data, out=out)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert {"report.json", "report.md", "report.html", "success.png"} <= set(before)
+    shutil.rmtree(results / ODD)  # a different report...
+
+    def broken(*args: object, **kwargs: object) -> str:
+        raise RuntimeError("the page failed")
+
+    monkeypatch.setattr("tosd_track.html_report.render_html_report", broken)
+    with pytest.raises(RuntimeError, match="the page failed"):  # ...whose page fails last
+        score("otb", results, data=data, out=out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched or left
+    monkeypatch.undo()
+    paths = write_report(score("otb", results, data=data), out, one_pass_stack("otb"), plots=True)
+    assert all(p.parent == out and p.is_file() for p in paths)
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert all(after[n] != before[n] for n in ("report.json", "report.md", "report.html"))
+    assert not [p for p in out.iterdir() if p.name.startswith(".report.")]

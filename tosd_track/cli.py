@@ -8,7 +8,7 @@ import os
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any, TypeAlias
+from typing import TypeAlias
 
 from . import __version__
 from .errors import ConfigError, TosdError
@@ -37,19 +37,8 @@ _SCORE_CONVENTIONS = ("vot", "pysot", "got10k", "pytracking", "official", "offic
 
 #: the benchmark kinds (tosd_track.protocols.KINDS, which imports the dataset readers: too slow
 #: for --help); tests/test_more_datasets.py keeps the two equal
-_KINDS = (
-    "otb",
-    "vot",
-    "lasot",
-    "uav123",
-    "uav123_10fps",
-    "uav20l",
-    "dtb70",
-    "got10k",
-    "trackingnet",
-    "nfs",
-    "nfs240",
-    "tc128",
+_KINDS = tuple(
+    "otb vot lasot uav123 uav123_10fps uav20l dtb70 got10k trackingnet nfs nfs240 tc128".split()
 )
 
 
@@ -94,35 +83,28 @@ def _at_least_one(text: str) -> int:
 
 
 def _score(args: argparse.Namespace) -> int:
-    out = args.out or os.path.join("out", f"score-{args.kind}")
-    if args.stack not in (None, "vot2018/shortterm"):
-        return _score_stack(args, out)  # without the imports below (about 45 ms)
-    from .evaluate import score
-    from .protocols import protocol_for
+    from .evaluate import default_out, score
 
+    out = args.out or str(default_out("score", args.kind, args.stack))
     report = score(
-        args.kind,
-        args.results,
-        data=args.data,
-        gt=args.gt,
-        convention=args.convention,
-        out=out,
+        args.kind, args.results, args.data, args.gt, args.convention, out, stack=args.stack
     )
-    print(protocol_for(args.kind).table(report, per_sequence=not args.summary))
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    for name, t in report["trackers"].items():
-        print(
-            f"{name}: {t['sequences_scored']} of {report['dataset']['sequences']} sequences scored",
-            file=sys.stderr,
-        )
-    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
-    return 0
+    from .report import print_outcome
+
+    return print_outcome(report, out, not args.summary)
 
 
 def _score_conventions(args: argparse.Namespace) -> int:
     from .convention_study import compare_conventions
 
+    for flag, value in (("--stack", args.stack), ("--convention", args.convention)):
+        if value is not None:
+            raise ConfigError(
+                f"{flag} does not apply to --conventions, which scores one-pass results under "
+                "each convention it names"
+            )
+    if args.summary:
+        raise ConfigError("--summary does not apply to --conventions (its tables are overall)")
     out = args.out or os.path.join("out", f"conventions-{args.kind}")
     comparison = compare_conventions(
         args.kind, args.results, data=args.data, gt=args.gt, conventions=args.conventions, out=out
@@ -134,37 +116,13 @@ def _score_conventions(args: argparse.Namespace) -> int:
     return 0
 
 
-def _score_stack(args: argparse.Namespace, out: str) -> int:
-    from .stack_scoring import score_stack
-
-    if args.kind != "vot" or args.data is None:
-        raise ConfigError(
-            "--stack scores VOT results: tosd-track score vot --stack NAME --data DIR"
-        )
-    return _stack_outcome(score_stack(args.stack, args.results, args.data, out), out)
-
-
-def _stack_outcome(report: dict[str, Any], out: str, bench: bool = False) -> int:
-    """Print a stack report's table and warnings; 1 when a bench's every run failed."""
-    from .stack_scoring import stack_table
-
-    print(stack_table(report))
-    for name, per_exp in report["not_scored"].items():
-        for exp, why in per_exp.items():
-            print(f"warning: {name} not scored on {exp}: {why}", file=sys.stderr)
-    for name, runs in report.get("failed", {}).items():
-        for run, why in runs.items():
-            print(f"warning: {name} failed on {run}: {why}", file=sys.stderr)
-    print(f"report written to {os.path.join(out, 'report.json')}", file=sys.stderr)
-    if bench and not report["trackers"]:
-        print(f"tosd-track: error: every run failed (logs in {out}/logs)", file=sys.stderr)
-        return 1
-    return 0
-
-
 def _bench(args: argparse.Namespace) -> int:
     from .benchmark import BenchConfig, run_benchmark
 
+    if args.ray_address is not None and args.executor != "ray":
+        raise ConfigError("--ray-address applies to --executor ray only")
+    if args.workers is not None and args.executor == "ray":
+        raise ConfigError("--workers does not apply to --executor ray (one CPU per run)")
     flags = {
         "kind": args.kind,
         "data": args.data,
@@ -196,16 +154,9 @@ def _bench(args: argparse.Namespace) -> int:
 
         executor = RayExecutor(args.ray_address)
     report = run_benchmark(cfg, executor)
-    if report.get("schema") == "tosd-track-stack-report":
-        return _stack_outcome(report, str(cfg.out), bench=True)
-    print(cfg.protocol.table(report, per_sequence=not args.summary))
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    print(f"report written to {cfg.out}/report.json", file=sys.stderr)
-    if not any(t.get("sequences_scored") for t in report["trackers"].values()):
-        print(f"tosd-track: error: every run failed (logs in {cfg.out}/logs)", file=sys.stderr)
-        return 1
-    return 0
+    from .report import print_outcome
+
+    return print_outcome(report, str(cfg.out), not args.summary, bench=True)
 
 
 def _pack(args: argparse.Namespace) -> int:
@@ -213,10 +164,10 @@ def _pack(args: argparse.Namespace) -> int:
     from .submission import check_archive, pack
 
     if args.check:
-        if args.results or args.archive or not args.data:
+        if args.results or args.archive or args.force or not args.data:
             raise ConfigError(
-                f"pack {args.server} --check ARCHIVE.zip --data DATASET takes no RESULTS or OUT"
-                " and needs --data"
+                f"pack {args.server} --check ARCHIVE.zip --data DATASET takes no RESULTS, OUT"
+                " or --force and needs --data"
             )
         checked = check_archive(args.server, args.check, args.data)
         for problem in checked.problems:
@@ -231,7 +182,7 @@ def _pack(args: argparse.Namespace) -> int:
             f"pack needs RESULTS and OUT.zip: tosd-track pack {args.server} DIR OUT.zip"
         )
     try:
-        packed = pack(args.server, args.results, args.archive, data=args.data)
+        packed = pack(args.server, args.results, args.archive, data=args.data, force=args.force)
     except SubmissionError as exc:
         if len(exc.problems) == 1:
             raise
@@ -258,6 +209,7 @@ def _track(args: argparse.Namespace) -> int:
         video=not args.no_video,
         progress=not args.quiet,
         max_frames=args.max_frames,
+        force=args.force,
     )
     print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
     if res.sr is not None and res.pr is not None:
@@ -266,12 +218,17 @@ def _track(args: argparse.Namespace) -> int:
     if res.video:
         print(f"video: {res.video}")
     if res.interrupted:
+        import signal
+
+        signum = res.stop_signal or signal.SIGINT
         print(
-            f"tosd-track: interrupted; the outputs hold the {res.frames} frames tracked",
+            f"tosd-track: interrupted ({signal.Signals(signum).name}); the outputs hold the "
+            f"{res.frames} frames tracked",
             file=sys.stderr,
         )
-        # Ctrl-C is how a live source ends; a file's outputs cover only part of it
-        return 0 if res.live else 130
+        # Ctrl-C is how a live source ends; a file's outputs cover only part of it (128 + the
+        # signal's number: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)
+        return 0 if res.live else 128 + int(signum)
     return 0
 
 
@@ -325,11 +282,19 @@ def _add_track(sub: Subparsers) -> None:
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
     tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
+    tr.add_argument(
+        "--force",
+        action="store_true",
+        help="replace files at the output paths (NAME.csv, .txt, .mp4) that tosd-track did not "
+        "write; never an input",
+    )
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_track)
     tr.epilog = (
-        "Ctrl-C ends the run after the current frame and writes the outputs for the frames "
-        "tracked (exit 0 for a camera or a stream, 130 otherwise); a second Ctrl-C aborts."
+        "Ctrl-C, SIGTERM or SIGHUP ends the run after the current frame and writes the outputs "
+        "for the frames tracked (exit 0 for a camera or a stream, 128 + the signal otherwise: "
+        "130, 143, 129); a second one aborts. A frame that cannot be read ends the run the same "
+        "way (exit 2, the frame's file named)."
     )
 
 
@@ -400,13 +365,14 @@ def _add_score(sub: Subparsers) -> None:
         "--gt", help="pysot dataset JSON (OTB100.json, VOT2018.json...) as ground truth"
     )
     sc.add_argument(
-        "--out", help="folder for report.json, report.md and plots (default out/score-KIND)"
+        "--out",
+        help="folder for report.json, report.md, plots and report.html (default out/score-KIND; "
+        "with --stack NAME out/score-NAME, '/' as '-')",
     )
     sc.add_argument(
         "--convention",
         choices=_SCORE_CONVENTIONS,
-        default="vot",
-        help="VOT: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking, "
+        help="VOT2018: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking, "
         "official (the benchmark's own code) or official:lasot",
     )
     sc.add_argument(
@@ -436,7 +402,11 @@ def _add_bench(sub: Subparsers) -> None:
     )
     be.add_argument("data", nargs="?", metavar="DATA", help="dataset folder in KIND's layout")
     be.add_argument("--trackers", nargs="+", metavar="NAME", help=_trackers_help())
-    be.add_argument("--out", help="output folder (results, logs, report); default out/bench-KIND")
+    be.add_argument(
+        "--out",
+        help="output folder (results, logs, report); default out/bench-KIND, with --stack NAME "
+        "out/bench-NAME ('/' as '-'); one holding another stack's or dataset's results is refused",
+    )
     be.add_argument("--gt", help="pysot dataset JSON as ground truth (frames through img_names)")
     be.add_argument("--sequences", nargs="+", help="run only these sequences")
     be.add_argument(
@@ -448,7 +418,11 @@ def _add_bench(sub: Subparsers) -> None:
     be.add_argument(
         "--repetitions", type=_at_least_one, metavar="N", help="VOT runs per sequence (default 1)"
     )
-    be.add_argument("--convention", choices=["vot", "pysot"], help="VOT scoring convention")
+    be.add_argument(
+        "--convention",
+        choices=_SCORE_CONVENTIONS,
+        help="VOT2018: vot (default) or pysot; one-pass: got10k (default), pysot, pytracking...",
+    )
     be.add_argument(
         "--init",
         choices=["vot", "pysot"],
@@ -495,6 +469,11 @@ def _add_pack(sub: Subparsers) -> None:
     )
     pk.add_argument(
         "--check", metavar="ARCHIVE.zip", help="validate an existing archive against --data"
+    )
+    pk.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an existing OUT.zip that tosd-track pack did not write (never an input)",
     )
     pk.set_defaults(func=_pack)
 

@@ -15,7 +15,10 @@ resampled so that the target measures about ``template_px`` pixels across (the w
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +30,7 @@ from .config import TrackerConfig, load_config
 from .descriptors import hsv_bin_index
 from .errors import TrackerStateError
 from .motion import MotionModel
-from .segmentation import Segmenter, SuperpixelSegmenter, candidate_masks
+from .segmentation import Segmenter, candidate_masks, make_segmenter
 from .tracking.appearance import ColourModel, TemplateModel
 from .tracking.cues import CueFusion
 from .tracking.dcf import ScaleFilter, make_matcher
@@ -133,9 +136,8 @@ def _new_target(
     masks = candidate_masks(labels, like, wins, cfg.mask_likelihood)
     desc = describer.describe(crop, grey, idx, masks, wins, grey_image)
     cues = CueFusion(
-        (desc[0][0], desc[1][0], desc[2][0]),
-        cfg.w_shape,
-        cfg.w_color,
+        tuple(d[0] for d in desc.stacked),
+        cfg.cue_weights(),
         cfg.cue_reliability,
         cfg.reliability_lr,
         cfg.template_lr,
@@ -164,9 +166,14 @@ class Tracker:
     """TOSD tracker. ``Tracker(config="fusion")``, then ``init(frame, box)`` and ``update(frame)``.
 
     Args:
-        config: a name from ``configs/`` (``fusion``, ``shape``, ``color``), a TOML path, or a
-            :class:`~tosd_track.config.TrackerConfig`.
-        segmenter: a :class:`~tosd_track.segmentation.Segmenter`; superpixels by default.
+        config: a name from ``configs/`` (``fusion``, ``shape``, ``color``,
+            ``fusion-learned``), a TOML path, or a :class:`~tosd_track.config.TrackerConfig`.
+        segmenter: a :class:`~tosd_track.segmentation.Segmenter`; by default the one the
+            config names (``segmenter``, superpixels unless told).
+
+    One tracker follows one target from one thread at a time: ``init``, ``update`` or ``reset``
+    called while another thread is inside one of them raises :class:`TrackerStateError` (make
+    one ``Tracker`` per thread).
     """
 
     def __init__(
@@ -174,15 +181,36 @@ class Tracker:
     ) -> None:
         self.config = load_config(config)
         cfg = self.config
-        self.segmenter = segmenter or SuperpixelSegmenter(
-            cfg.superpixel_size, cfg.superpixel_iterations, cfg.superpixel_algorithm
-        )
+        self.segmenter = segmenter or make_segmenter(cfg)
         self.describer = make_describer(self.config)
         self._target: _Target | None = None
+        self._busy = threading.Lock()
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        del state["_busy"]  # a lock cannot be pickled or copied
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._busy = threading.Lock()
+
+    @contextlib.contextmanager
+    def _one_thread(self, what: str) -> Iterator[None]:
+        if not self._busy.acquire(blocking=False):
+            raise TrackerStateError(
+                f"{what}() called while another thread is inside this Tracker; use one Tracker "
+                "per thread"
+            )
+        try:
+            yield
+        finally:
+            self._busy.release()
 
     def reset(self) -> None:
         """Forget the target; ``init`` must be called again."""
-        self._target = None
+        with self._one_thread("reset"):
+            self._target = None
 
     def init(
         self,
@@ -190,10 +218,15 @@ class Tracker:
         box: tuple[float, float, float, float] | NDArray[np.floating],
     ) -> None:
         """Start tracking the object in ``box`` (``x, y, w, h`` float pixels) of ``frame``."""
-        self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
+        with self._one_thread("init"):
+            self._target = _new_target(self.config, self.segmenter, self.describer, frame, box)
 
     def update(self, frame: NDArray[np.generic]) -> TrackResult:
         """Locate the target in the next frame."""
+        with self._one_thread("update"):
+            return self._update(frame)
+
+    def _update(self, frame: NDArray[np.generic]) -> TrackResult:
         if self._target is None:
             raise TrackerStateError("update() called before init()")
         t = self._target
