@@ -63,7 +63,8 @@ def _score_otb(results: Path, data: Path, out: Path) -> dict[str, Any]:
         )
         == 0
     )
-    return dict(json.loads((out / "report.json").read_text())["trackers"])
+    trackers = json.loads((out / "report.json").read_text())["trackers"]
+    return {name: t["onepass"] for name, t in trackers.items()}  # report v3: per experiment
 
 
 @pytest.fixture

@@ -67,7 +67,8 @@ def _trees(data: Path, res: Path) -> None:
 def _score(res: Path, data: Path, out: Path) -> dict[str, Any]:
     args = ["score", "otb", "--results", str(res), "--data", str(data), "--out", str(out)]
     assert cli.main(args) == 0
-    return dict(json.loads((out / "report.json").read_text())["trackers"])
+    trackers = json.loads((out / "report.json").read_text())["trackers"]
+    return {name: t["onepass"] for name, t in trackers.items()}  # report v3: per experiment
 
 
 def test_score_reads_got10k_and_pytracking_layouts(data: Path, tmp_path: Path) -> None:

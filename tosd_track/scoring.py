@@ -145,7 +145,8 @@ def tracker_dirs(
     if trackers is not None:
         return [(p, trackers[p.name]) for p in dirs if p.name in trackers]
     if layout is not None:
-        found = [(p, p.name) for p in dirs if layout.holds(p)]
+        unreadable = {p for p in dirs if _unreadable(p) is not None}
+        found = [(p, p.name) for p in dirs if p not in unreadable and layout.holds(p)]
         # a run folder that is one of those trackers (a link to the results folder) is no run
         seen = {p.resolve() for p, _ in found}
         for p in entries:
