@@ -6,7 +6,6 @@ import json
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import cv2
@@ -16,6 +15,7 @@ import pytest
 from tosd_track.benchmark import BenchConfig, run_benchmark
 
 from .conftest import EXE, run_cli, write_otb_sequence
+from .deadlines import interrupt_mid_run, wait_for
 
 cli = run_cli
 
@@ -233,31 +233,29 @@ def test_bench_sigterm_keeps_finished_sequences(tmp_path: Path) -> None:
     ]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = out_dir / "results/cv-CSRT"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(results.glob("*.txt"))) < 2:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode != 0 and "Traceback" not in err
+    wait_for(lambda: len(list(results.glob("*.txt"))) >= 2, "two result files", proc=proc)
+    interrupt_mid_run(
+        proc,
+        signal.SIGTERM,
+        lambda: len(list(results.glob("*.txt"))) < 8,
+        "fewer than 8 of 8 sequences done",
+    )
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "Traceback" not in err, err
     done = sorted(results.glob("*.txt"))
-    assert 2 <= len(done) <= 8
+    assert 2 <= len(done) < 8
     for p in done:  # every file written is whole
         assert len(p.read_text().splitlines()) == 12
     assert not list(results.glob(".*tmp"))
-    again = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    again = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0 and f"resuming: {len(done)} of 8 runs already done" in again.stderr
 
 
 @pytest.mark.skipif(os.name != "posix", reason="POSIX signals")
 def test_ctrl_c_exit_code(tmp_path: Path) -> None:
-    # long enough that the run is still going when the first result appears (the report takes
-    # no time now: a run of 40 12-frame sequences ended before the test saw its first file)
-    frames, boxes = _moving_square_frames(24)
-    data = tmp_path / "ds"
-    for s in range(40):
-        seq = write_otb_sequence(data, f"S{s:02d}", np.tile(boxes, (5, 1)))
-        for i in range(5 * 24):
-            cv2.imwrite(str(seq / "img" / f"{i + 1:04d}.jpg"), frames[i % 24])
+    # interrupted while paused, once its first result is written: the run cannot end first,
+    # however loaded the machine (it did, on a busy one, when the signal followed a poll)
+    data = _dataset(tmp_path / "ds", tuple(f"S{s:02d}" for s in range(6)))
     results = tmp_path / "b/results/cv-CSRT"
     proc = subprocess.Popen(
         [
@@ -276,12 +274,15 @@ def test_ctrl_c_exit_code(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(results.glob("*.txt")):
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    wait_for(lambda: bool(list(results.glob("*.txt"))), "the first result file", proc=proc)
+    interrupt_mid_run(
+        proc,
+        signal.SIGINT,
+        lambda: len(list(results.glob("*.txt"))) < 6,
+        "fewer than 6 of 6 sequences done",
+    )
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
 
 
 def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -43,7 +43,9 @@ def _seq(tmp_path: Path, n: int = 20) -> Sequence:
 
 
 def test_supervised_protocol(tmp_path: Path) -> None:
-    pause = 0.03  # seconds the tracker spends on every init and update
+    # seconds the tracker spends on every init and update: long beside a busy machine's
+    # scheduling delays, which the skipped frames' times must stay under
+    pause = 0.1
 
     class Slow(_Scripted):
         def init(self, frame: np.ndarray, box: tuple[float, float, float, float]) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from .conftest import write_otb_sequence
+from .deadlines import STOP_BOUND_S, interrupt_mid_run, wait_for
 from .test_commands import EXE, _moving_square_frames, _one_line_error, cli
 
 posix = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
@@ -62,7 +63,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-def _start_bench(data: Path, out: Path, workers: int = 2, tracker: str = "tosd:fusion"):  # type: ignore[no-untyped-def]
+def _start_bench(
+    data: Path, out: Path, workers: int = 2, tracker: str = "tosd:fusion"
+) -> subprocess.Popen[str]:
     args = [*EXE, "bench", "otb", str(data), "--trackers", tracker, "--out", str(out)]
     return subprocess.Popen(
         [*args, "--workers", str(workers)],
@@ -73,30 +76,37 @@ def _start_bench(data: Path, out: Path, workers: int = 2, tracker: str = "tosd:f
     )
 
 
-def _wait_for(cond, timeout: float = 120) -> None:  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + timeout
-    while not cond():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.02)
+def _n_results(folder: Path) -> int:
+    return len(list(folder.glob("*.txt")))
 
 
 @posix
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_interrupt_stops_every_worker_within_2s(tmp_path: Path, sig: signal.Signals) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
+def test_interrupt_stops_every_worker(tmp_path: Path, sig: signal.Signals) -> None:
+    """Within :data:`STOP_BOUND_S` here; the 2 s target is measured by
+    scripts/bench_stop_time.py (idle and with both cores busy)."""
     data = _slow_dataset(tmp_path / "ds", 12)
     results = tmp_path / "b/results/tosd-fusion"
     proc = _start_bench(data, tmp_path / "b")
-    _wait_for(lambda: len(list(results.glob("*.txt"))) >= 1 and len(_children(proc.pid)) >= 2)
+    wait_for(
+        lambda: _n_results(results) >= 1 and len(_children(proc.pid)) >= 2,
+        "the first result file and two workers",
+        proc=proc,
+    )
     workers = _children(proc.pid)
-    t0 = time.monotonic()
-    if sig == signal.SIGINT:
-        os.killpg(proc.pid, sig)  # as a terminal's Ctrl-C: the whole group
-    else:
-        proc.send_signal(sig)  # as `kill`: the parent alone
-    _, err = proc.communicate(timeout=30)
-    _wait_for(lambda: not any(_alive(p) for p in workers), timeout=10)
+    # Ctrl-C goes to the whole group (as a terminal's); SIGTERM to the parent alone (as `kill`)
+    t0 = interrupt_mid_run(
+        proc,
+        sig,
+        lambda: _n_results(results) < 12,
+        "fewer than 12 of 12 sequences done",
+        group=True,
+        signal_group=sig == signal.SIGINT,
+    )
+    _, err = proc.communicate(timeout=60)
+    wait_for(lambda: not any(_alive(p) for p in workers), "every worker to exit", STOP_BOUND_S)
     stopped = time.monotonic() - t0
-    assert stopped < 2.0, f"stopped after {stopped:.2f} s"
+    assert stopped < STOP_BOUND_S, f"stopped after {stopped:.2f} s"
     assert proc.returncode == 130 and "Traceback" not in err, err
     written = sorted(p.name for p in results.glob("*"))
     time.sleep(1.5)
@@ -107,24 +117,40 @@ def test_interrupt_stops_every_worker_within_2s(tmp_path: Path, sig: signal.Sign
 @posix
 def test_killed_parent_leaves_no_worker(tmp_path: Path) -> None:
     data = _slow_dataset(tmp_path / "ds", 8)
+    results = tmp_path / "b/results/tosd-fusion"
     proc = _start_bench(data, tmp_path / "b")
-    _wait_for(lambda: len(_children(proc.pid)) >= 2)
-    time.sleep(1.0)  # the workers are inside their first sequences
+    # a result written: the workers are inside sequences (the one that wrote it, its next)
+    wait_for(
+        lambda: _n_results(results) >= 1 and len(_children(proc.pid)) >= 2,
+        "the first result file and two workers",
+        proc=proc,
+    )
     workers = _children(proc.pid)
     proc.kill()
-    proc.communicate(timeout=30)
-    _wait_for(lambda: not any(_alive(p) for p in workers), timeout=5)
+    proc.communicate(timeout=60)
+    wait_for(lambda: not any(_alive(p) for p in workers), "the orphaned workers to exit", 30)
 
 
 @posix
 def test_a_dead_worker_is_a_failed_sequence_and_the_run_goes_on(tmp_path: Path) -> None:
     data = _slow_dataset(tmp_path / "ds", 4)
     out = tmp_path / "b"
+    results = out / "results/tosd-fusion"
     proc = _start_bench(data, out)
-    _wait_for(lambda: len(_children(proc.pid)) >= 2)
-    time.sleep(1.0)
-    os.kill(_children(proc.pid)[0], signal.SIGKILL)
-    _, err = proc.communicate(timeout=300)
+    # one of four done: both workers hold a sequence (the next two are handed out as the
+    # first two end), so the one killed dies holding one
+    wait_for(
+        lambda: _n_results(results) >= 1 and len(_children(proc.pid)) >= 2,
+        "the first result file and two workers",
+        proc=proc,
+    )
+    os.killpg(proc.pid, signal.SIGSTOP)  # no sequence ends while the victim is chosen
+    try:
+        assert _n_results(results) <= 2, "the run went too far before the worker was killed"
+        os.kill(_children(proc.pid)[0], signal.SIGKILL)
+    finally:
+        os.killpg(proc.pid, signal.SIGCONT)
+    _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0 and "Traceback" not in err, err
     full = json.loads((out / "report.json").read_text())
     failed = full["failed"]["tosd:fusion"]
@@ -167,7 +193,8 @@ def test_unwritable_out_fails_before_any_run(tmp_path: Path) -> None:
         _one_line_error(
             cli("bench", "otb", str(data), "--trackers", "tosd:fusion", "--out", str(out)), needle
         )
-        assert time.monotonic() - t0 < 20  # refused before tracking anything
+        # refused before tracking anything (a generous bound: a cold start on a busy machine)
+        assert time.monotonic() - t0 < 60
     assert (tmp_path / "file").read_text() == "not a folder"
 
 
@@ -225,7 +252,7 @@ def test_refused_track_writes_nothing(tmp_path: Path) -> None:
         t0 = time.monotonic()
         res = cli("track", str(folder), f"--box={box}", "--out", str(out))
         _one_line_error(res, "box")
-        assert time.monotonic() - t0 < 20 and not out.exists()
+        assert time.monotonic() - t0 < 60 and not out.exists()
 
 
 def test_two_tracks_into_one_folder_do_not_interleave(tmp_path: Path) -> None:
@@ -234,10 +261,19 @@ def test_two_tracks_into_one_folder_do_not_interleave(tmp_path: Path) -> None:
     args = [*EXE, "track", str(folder), "--box", "10,20,16,16", "--out", str(out)]
     first = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lock = out / ".tosd-track.lock"
-    _wait_for(lambda: lock.is_file() and lock.read_text().strip() == str(first.pid))
-    second = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    wait_for(
+        lambda: lock.is_file() and lock.read_text().strip() == str(first.pid),
+        "the first run's lock",
+        proc=first,
+    )
+    # the first run paused while the second tries: it cannot end before the second one checks
+    first.send_signal(signal.SIGSTOP)
+    try:
+        second = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    finally:
+        first.send_signal(signal.SIGCONT)
     _one_line_error(second, f"another tosd-track run (pid {first.pid}) is writing here")
-    _, err = first.communicate(timeout=300)
+    _, err = first.communicate(timeout=600)
     assert first.returncode == 0, err
     csv_rows = (out / "clip.csv").read_text().splitlines()
     assert len(csv_rows) == 201 and len((out / "clip.txt").read_text().splitlines()) == 200

@@ -13,7 +13,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -26,6 +25,7 @@ from tosd_track.metrics.ope import score_sequence
 from tosd_track.scoring import fps_from_times, fps_got10k
 
 from .conftest import write_otb_sequence
+from .deadlines import interrupt_mid_run, wait_for
 from .test_commands import EXE, _moving_square_frames, _one_line_error, cli
 
 av = pytest.importorskip("av")
@@ -166,17 +166,25 @@ def test_video_falls_back_to_mp4v_without_pyav(
     assert n == 9
 
 
-def _interrupt_when_tracking(args: list[str], partial: Path, rows: int = 6) -> subprocess.Popen:
-    """Start ``args``; send SIGINT once the staged CSV in ``partial`` has ``rows`` rows."""
+def _staged_rows(partial: Path) -> int:
+    """Rows of the staged CSV the run writes in ``partial`` (0 while there is none)."""
+    staged = list(partial.glob(".*.partial-*.csv"))
+    return len(staged[0].read_text().splitlines()) if staged else 0
+
+
+def _interrupt_when_tracking(
+    args: list[str], partial: Path, rows: int = 6, frames: int = 1500
+) -> subprocess.Popen:
+    """Start ``args``; send SIGINT once the staged CSV in ``partial`` has ``rows`` rows (and,
+    the run paused as it is sent, fewer than ``frames``: it lands mid-run)."""
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        staged = list(partial.glob(".*.partial-*.csv"))
-        if staged and len(staged[0].read_text().splitlines()) > rows:
-            break
-        time.sleep(0.05)
-    assert proc.poll() is None, "the run ended before it was interrupted"
-    proc.send_signal(signal.SIGINT)
+    wait_for(lambda: _staged_rows(partial) > rows, f"{rows} tracked rows", proc=proc)
+    interrupt_mid_run(
+        proc,
+        signal.SIGINT,
+        lambda: _staged_rows(partial) <= frames,
+        f"fewer than {frames} frames tracked",
+    )
     return proc
 
 
