@@ -11,6 +11,7 @@ __all__ = [
     "BoxError",
     "ConfigError",
     "DatasetError",
+    "ExecutorError",
     "FrameError",
     "OutputError",
     "ResultFormatError",
@@ -26,6 +27,11 @@ class TosdError(ValueError):
 
 class DatasetError(TosdError):
     """A dataset folder, annotation file or dataset JSON is missing or malformed."""
+
+
+class ExecutorError(TosdError):
+    """The machines a benchmark ran on went away (a Ray cluster with no CPU left, or lost);
+    the runs already finished are kept."""
 
 
 class FrameError(TosdError):

@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from .datasets import Sequence
 from .errors import ConfigError
-from .pool import WorkerDied, WorkerPool
+from .pool import TaskLost, WorkerDied, WorkerPool, ray_map
 from .progress import FRAMES, attach_frame_counter
 from .results.otb import atomic_write_text
 from .threads import single_thread
@@ -161,7 +161,9 @@ class RayExecutor:
 
     ``address`` is a running cluster's address (``"auto"`` to join the local one); with None,
     an already initialised Ray is used, or a local instance is started. Every node must see the
-    dataset and the output folder at the same paths (a shared file system).
+    dataset and the output folder at the same paths (a shared file system). A node that dies
+    mid-run: its tasks are retried on the others (:func:`~tosd_track.pool.ray_map`); a cluster
+    left with no CPU stops the run with a one-line error, the finished runs kept.
     """
 
     def __init__(self, address: str | None = None) -> None:
@@ -178,12 +180,10 @@ class RayExecutor:
 
         if not ray.is_initialized():
             ray.init(address=self.address, include_dashboard=False, log_to_driver=False)
-        remote = ray.remote(num_cpus=1)(_run_task_single_thread)
-        pending = [remote.remote(t) for t in tasks]
-        try:
-            while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                yield ray.get(done[0])
-        finally:
-            for ref in pending:
-                ray.cancel(ref, force=True)
+        # a task whose node dies is retried on another; one Ray gives up on is a failed run
+        with contextlib.closing(ray_map(_run_task_single_thread, tasks)) as results:
+            for task, res in results:
+                if isinstance(res, TaskLost):
+                    yield _failed(task, str(res), f"{res} while running this sequence\n")
+                else:
+                    yield res

@@ -6,6 +6,12 @@ the whole pool. Here each worker has its own pipe (a worker killed mid-message b
 own), ignores SIGINT (the parent decides, and stops everyone), exits on SIGTERM, and exits by
 itself when its parent is gone. A worker that dies is reported for the task it held and
 replaced, and the other tasks go on.
+
+:func:`ray_map` does the same over a Ray cluster: a task whose node dies is retried by Ray
+on another node; one that cannot be (its retries spent) is reported as :class:`TaskLost` and
+the others go on; a cluster left with no CPU at all (its nodes died or left) stops the run
+with :class:`~tosd_track.errors.ExecutorError` after :data:`NO_CPU_S`, the finished tasks
+already yielded.
 """
 
 from __future__ import annotations
@@ -14,15 +20,18 @@ import contextlib
 import os
 import signal
 import threading
+import time
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
 from typing import Any, Generic, TypeVar
 
-__all__ = ["WorkerDied", "WorkerPool"]
+from .errors import ExecutorError
+
+__all__ = ["NO_CPU_ENV", "TaskLost", "WorkerDied", "WorkerPool", "ray_map"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -31,6 +40,14 @@ R = TypeVar("R")
 PARENT_POLL_S = 0.2
 #: seconds a worker gets to exit on SIGTERM before it is killed
 STOP_GRACE_S = 1.0
+#: seconds a Ray cluster may have no CPU (every node with one died or left) before the run
+#: stops; the environment variable overrides it
+NO_CPU_S = 60.0
+NO_CPU_ENV = "TOSD_TRACK_RAY_NO_CPU_S"
+#: seconds between two looks at the Ray cluster's CPUs while no task ends
+RAY_POLL_S = 1.0
+#: times Ray reruns a task whose worker or node died (Ray's own default)
+RAY_RETRIES = 3
 
 
 @dataclass(frozen=True)
@@ -190,3 +207,83 @@ class WorkerPool(Generic[T, R]):
                 s.process.kill()
                 s.process.join()
             s.conn.close()
+
+
+@dataclass(frozen=True)
+class TaskLost:
+    """Ray could not finish a task: the node or worker running it died, every retry too."""
+
+    reason: str
+
+    def __str__(self) -> str:
+        return f"lost on the Ray cluster: {self.reason}"
+
+
+def _no_cpu_s() -> float:
+    """:data:`NO_CPU_S`, or the seconds in ``$TOSD_TRACK_RAY_NO_CPU_S``."""
+    raw = os.environ.get(NO_CPU_ENV)
+    if raw is None:
+        return NO_CPU_S
+    try:
+        value = float(raw)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise ExecutorError(f"{NO_CPU_ENV}={raw!r}: expected a number of seconds > 0")
+    return value
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}".rstrip(": ")
+
+
+def ray_map(
+    fn: Callable[[T], R], items: Sequence[T]
+) -> Generator[tuple[T, R | TaskLost], None, None]:
+    """Run ``fn`` over ``items`` as Ray tasks of one CPU each (Ray initialised by the caller);
+    yield ``(item, result)`` as each finishes, ``result`` a :class:`TaskLost` when Ray gave up
+    on it. Raises :class:`~tosd_track.errors.ExecutorError` when the cluster has had no CPU
+    for :data:`NO_CPU_S` seconds, or when the connection to it is lost. Leaving the iteration
+    early cancels the tasks not finished."""
+    import ray
+    from ray.exceptions import RayError, RayTaskError
+
+    no_cpu_s = _no_cpu_s()
+    remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(fn)
+    pending = {remote.remote(item): item for item in items}
+    no_cpu_since: float | None = None
+    try:
+        while pending:
+            try:
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=RAY_POLL_S)
+                cpus = float(ray.cluster_resources().get("CPU", 0)) if not done else 1.0
+            except RayError as exc:
+                raise ExecutorError(
+                    f"lost the Ray cluster ({_first_line(exc)}): {len(pending)} of "
+                    f"{len(items)} runs not done (finished ones are kept; run again to resume)"
+                ) from None
+            if not done:
+                now = time.monotonic()
+                no_cpu_since = None if cpus >= 1 else (no_cpu_since or now)
+                if no_cpu_since is not None and now - no_cpu_since >= no_cpu_s:
+                    raise ExecutorError(
+                        f"the Ray cluster has had no CPU for {no_cpu_s:g} s (its nodes died or "
+                        f"left): {len(pending)} of {len(items)} runs not done (finished ones "
+                        "are kept; run again to resume)"
+                    )
+                continue
+            no_cpu_since = None
+            ref = done[0]
+            item = pending.pop(ref)
+            try:
+                result: R | TaskLost = ray.get(ref)
+            except RayTaskError:  # fn itself raised: not the cluster's doing
+                raise
+            except RayError as exc:  # the worker or node died, and every retry
+                result = TaskLost(_first_line(exc))
+            yield item, result
+    finally:
+        for ref in pending:
+            with contextlib.suppress(Exception):
+                ray.cancel(ref, force=True)
