@@ -111,3 +111,46 @@ def test_bench_on_a_ray_cluster_whose_nodes_die(
     assert sorted(ray_boxes) == sorted(local_boxes) == [f"S{s:02d}.txt" for s in range(N_SEQ)]
     for name, boxes in local_boxes.items():  # the same boxes whichever executor ran them
         np.testing.assert_array_equal(ray_boxes[name], boxes, err_msg=name)
+
+
+def test_a_task_ray_gives_up_on_is_lost_and_the_others_go_on(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    ray = pytest.importorskip("ray")
+    from tosd_track.pool import RAY_RETRIES, TaskLost, ray_map
+
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+
+    def die_on_odd(i: int) -> int:  # pickled by value: the workers need not import the tests
+        if i % 2:
+            os._exit(3)  # the worker dies, on every retry too
+        return 10 * i
+
+    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    try:
+        got = dict(ray_map(die_on_odd, [0, 1, 2]))
+    finally:
+        ray.shutdown()
+    assert RAY_RETRIES >= 1 and got[0] == 0 and got[2] == 20
+    assert isinstance(got[1], TaskLost) and str(got[1]).startswith("lost on the Ray cluster: ")
+
+
+@pytest.mark.parametrize("value", ["abc", "-1", "inf"])
+def test_bad_no_cpu_seconds_is_one_line(tmp_path: Path, value: str) -> None:
+    """Refused before Ray starts or anything runs."""
+    pytest.importorskip("ray")
+    data = _slow_dataset(tmp_path / "ds", 1, 3)
+    env = {**os.environ, NO_CPU_ENV: value, "RAY_USAGE_STATS_ENABLED": "0"}
+    out = tmp_path / "o"
+    res = subprocess.run(
+        [*EXE, "bench", "otb", str(data), "--executor", "ray", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert res.stderr.strip().splitlines() == [
+        f"tosd-track: error: {NO_CPU_ENV}={value!r}: expected a number of seconds > 0"
+    ]
+    assert not out.exists()

@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 from .datasets import Sequence
 from .errors import ConfigError
-from .pool import TaskLost, WorkerDied, WorkerPool, ray_map
+from .pool import TaskLost, WorkerDied, WorkerPool, no_cpu_seconds, ray_map
 from .progress import FRAMES, attach_frame_counter
 from .results.otb import atomic_write_text
 from .threads import single_thread
@@ -174,6 +174,7 @@ class RayExecutor:
                 "the Ray executor needs the ray package: pip install 'tosd-track[ray]'"
             ) from None
         self.address = address
+        self.no_cpu_s = no_cpu_seconds()  # a bad $TOSD_TRACK_RAY_NO_CPU_S: refused here
 
     def run(self, tasks: Seq[Task]) -> Iterator[TaskResult]:
         import ray
@@ -181,7 +182,7 @@ class RayExecutor:
         if not ray.is_initialized():
             ray.init(address=self.address, include_dashboard=False, log_to_driver=False)
         # a task whose node dies is retried on another; one Ray gives up on is a failed run
-        with contextlib.closing(ray_map(_run_task_single_thread, tasks)) as results:
+        with contextlib.closing(ray_map(_run_task_single_thread, tasks, self.no_cpu_s)) as results:
             for task, res in results:
                 if isinstance(res, TaskLost):
                     yield _failed(task, str(res), f"{res} while running this sequence\n")

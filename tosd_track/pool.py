@@ -31,7 +31,7 @@ from typing import Any, Generic, TypeVar
 
 from .errors import ExecutorError
 
-__all__ = ["NO_CPU_ENV", "TaskLost", "WorkerDied", "WorkerPool", "ray_map"]
+__all__ = ["NO_CPU_ENV", "TaskLost", "WorkerDied", "WorkerPool", "no_cpu_seconds", "ray_map"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -219,7 +219,7 @@ class TaskLost:
         return f"lost on the Ray cluster: {self.reason}"
 
 
-def _no_cpu_s() -> float:
+def no_cpu_seconds() -> float:
     """:data:`NO_CPU_S`, or the seconds in ``$TOSD_TRACK_RAY_NO_CPU_S``."""
     raw = os.environ.get(NO_CPU_ENV)
     if raw is None:
@@ -239,17 +239,18 @@ def _first_line(exc: BaseException) -> str:
 
 
 def ray_map(
-    fn: Callable[[T], R], items: Sequence[T]
+    fn: Callable[[T], R], items: Sequence[T], no_cpu_s: float | None = None
 ) -> Generator[tuple[T, R | TaskLost], None, None]:
     """Run ``fn`` over ``items`` as Ray tasks of one CPU each (Ray initialised by the caller);
     yield ``(item, result)`` as each finishes, ``result`` a :class:`TaskLost` when Ray gave up
     on it. Raises :class:`~tosd_track.errors.ExecutorError` when the cluster has had no CPU
-    for :data:`NO_CPU_S` seconds, or when the connection to it is lost. Leaving the iteration
+    for ``no_cpu_s`` seconds (default :func:`no_cpu_seconds`), or when the connection to it
+    is lost. Leaving the iteration
     early cancels the tasks not finished."""
     import ray
     from ray.exceptions import RayError, RayTaskError
 
-    no_cpu_s = _no_cpu_s()
+    no_cpu_s = no_cpu_seconds() if no_cpu_s is None else no_cpu_s
     remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(fn)
     pending = {remote.remote(item): item for item in items}
     no_cpu_since: float | None = None
