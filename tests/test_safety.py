@@ -157,7 +157,12 @@ def test_a_dead_worker_is_a_failed_sequence_and_the_run_goes_on(tmp_path: Path) 
     assert list(failed.values()) == [
         f"worker process died (SIGKILL) (log: {out}/logs/tosd-fusion/{next(iter(failed))}.log)"
     ]
-    assert full["trackers"]["tosd:fusion"]["onepass"]["sequences_scored"] == 3
+    # the three others scored; the victim's own result too when it died between writing it
+    # (atomically: whole) and reporting it, a window the kill can land in
+    (victim,) = failed
+    written = {p.stem for p in results.glob("*.txt")}
+    assert written >= {f"S{s:02d}" for s in range(4)} - {victim}, written
+    assert full["trackers"]["tosd:fusion"]["onepass"]["sequences_scored"] == len(written)
 
 
 def test_truncated_result_is_redone(tmp_path: Path) -> None:

@@ -105,3 +105,47 @@ def test_bench_stack_scoring(vot_root: Path) -> None:
     assert "vot2020/shortterm: tracker T0 baseline EAO 0.1384, A 0.8608" in out
     assert "vot2020/longterm: tracker T0 F 0.7795" in out
     assert "vot2018: tracker T0 EAO 0.3338, A 0.8564" in out
+
+
+def _burners_running() -> list[int]:
+    return [
+        int(p.parent.name)
+        for p in Path("/proc").glob("[0-9]*/cmdline")
+        if p.exists() and b"tosd-track-burner" in _read(p)
+    ]
+
+
+def _read(p: Path) -> bytes:
+    try:
+        return p.read_bytes()
+    except OSError:
+        return b""
+
+
+def test_run_busy(tmp_path: Path) -> None:
+    """The table of a passing and a failing test under one burner; exit 1 for the failure;
+    no burner left behind."""
+    (tmp_path / "test_two.py").write_text(
+        "def test_passes():\n    assert True\n\n\ndef test_fails():\n    assert 1 == 2, 'one is not two'\n"
+    )
+    cmd = [sys.executable, str(SCRIPTS / "run_busy.py"), "--busy", "1", "--", str(tmp_path)]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 1, out.stderr
+    rows = [line for line in out.stdout.splitlines() if line.startswith("| ")]
+    assert rows[0] == "| test | 1 busy |"
+    cells = {r.split(" | ")[0][2:]: r.split(" | ")[1] for r in rows[1:]}
+    assert cells.keys() == {"test_two.py::test_fails", "test_two.py::test_passes"}, rows
+    assert cells["test_two.py::test_passes"].startswith("PASS ")
+    assert cells["test_two.py::test_fails"].startswith("FAILED ")
+    assert "FAILED test_two.py::test_fails (1 busy): AssertionError: one is not two" in out.stdout
+    assert _burners_running() == []
+
+
+def test_bench_stop_time() -> None:
+    args = ("--repeats", 1, "--workers", 1, "--busy", 0, "--signals", "SIGINT")
+    out = _run("bench_stop_time.py", *args)
+    row = next(line for line in out.splitlines() if line.startswith("| SIGINT |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    # signal, workers, burners, median, worst, exit status, within 2 s (times not pinned)
+    assert cells[:3] == ["SIGINT", "1", "0"] and cells[5] == "130"
+    assert float(cells[3]) == float(cells[4]) > 0 and cells[6] in ("yes", "NO")

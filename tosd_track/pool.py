@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import threading
 import time
 from collections import deque
@@ -97,16 +98,24 @@ def _worker(
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
     _exit_with_parent(parent)
-    if initializer is not None:
-        initializer(*initargs)
-    while True:
-        try:
-            item = conn.recv()
-        except (EOFError, OSError):
-            return
-        if item is None:
-            return
-        conn.send(fn(item))
+    try:
+        if initializer is not None:
+            initializer(*initargs)
+        while True:
+            try:
+                item = conn.recv()
+            except (EOFError, OSError):
+                return
+            if item is None:
+                return
+            conn.send(fn(item))
+    except SystemExit as stop:
+        # told to stop, and unwound (temporary files removed): exit now, without the
+        # interpreter's teardown (a second or more beside a loaded CPU, with torch imported)
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(stop.code if isinstance(stop.code, int) else 1)
 
 
 @dataclass
@@ -201,8 +210,9 @@ class WorkerPool(Generic[T, R]):
         for s in slots:
             if s.process.is_alive():
                 s.process.terminate()
+        deadline = time.monotonic() + STOP_GRACE_S  # one grace for all, not one each
         for s in slots:
-            s.process.join(STOP_GRACE_S)
+            s.process.join(max(0.0, deadline - time.monotonic()))
             if s.process.is_alive():
                 s.process.kill()
                 s.process.join()
