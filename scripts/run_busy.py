@@ -37,7 +37,7 @@ SAFETY_TESTS = (
     "tests/test_video_io.py::test_ctrl_c_ends_a_live_stream_with_complete_outputs",
     "tests/test_integrations_safety.py::test_trax_client_that_keeps_stdin_open_is_timed_out",
     "tests/test_runner.py::test_supervised_protocol",
-    "tests/test_fuzz.py::test_one_megabyte_in_under_ten_seconds",
+    "tests/test_fuzz.py::test_one_megabyte_in_linear_time",
 )
 
 
