@@ -13,6 +13,7 @@ failed or errored under any load, 0 otherwise. Used by CI (.ci/run) with ``--bus
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -24,8 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-#: the argument that names a burner process (in its command line)
-BURNER = "tosd-track-burner"
+#: the argument that names a burner process, and the run_busy that started it (its pid)
+BURNER = f"tosd-track-burner:{os.getpid()}"
 
 #: the tests with a time bound or a race against a running process (interrupts, a killed
 #: parent or worker, a lock held by another run, a timed-out client, reading time bounds)
@@ -94,9 +95,11 @@ def run_tests(tests: Sequence[str], busy: int) -> dict[str, Outcome]:
         junit = Path(tmp) / "junit.xml"
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
         with burners(busy):
-            subprocess.run([*cmd, f"--junitxml={junit}", *tests], cwd=REPO, check=False)
-        if not junit.is_file():
-            raise SystemExit(f"run_busy: pytest wrote no report with {busy} busy processes")
+            rc = subprocess.run([*cmd, f"--junitxml={junit}", *tests], cwd=REPO).returncode
+        if rc not in (0, 1) or not junit.is_file():  # 0: all passed, 1: some failed
+            raise SystemExit(
+                f"run_busy: pytest exit {rc} with {busy} busy processes (no test run? a bad name?)"
+            )
         return read_junit(junit)
 
 

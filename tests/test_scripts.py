@@ -107,11 +107,13 @@ def test_bench_stack_scoring(vot_root: Path) -> None:
     assert "vot2018: tracker T0 EAO 0.3338, A 0.8564" in out
 
 
-def _burners_running() -> list[int]:
+def _burners_running(of: int) -> list[int]:
+    """The CPU burners that the run_busy.py of pid ``of`` started, still running."""
+    mark = f"tosd-track-burner:{of}".encode()
     return [
         int(p.parent.name)
         for p in Path("/proc").glob("[0-9]*/cmdline")
-        if p.exists() and b"tosd-track-burner" in _read(p)
+        if mark in _read(p).split(b"\0")
     ]
 
 
@@ -129,7 +131,7 @@ def test_run_busy(tmp_path: Path) -> None:
         "def test_passes():\n    assert True\n\n\ndef test_fails():\n    assert 1 == 2, 'one is not two'\n"
     )
     cmd = [sys.executable, str(SCRIPTS / "run_busy.py"), "--busy", "1", "--", str(tmp_path)]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    out = _popen(cmd)
     assert out.returncode == 1, out.stderr
     rows = [line for line in out.stdout.splitlines() if line.startswith("| ")]
     assert rows[0] == "| test | 1 busy |"
@@ -138,7 +140,7 @@ def test_run_busy(tmp_path: Path) -> None:
     assert cells["test_two.py::test_passes"].startswith("PASS ")
     assert cells["test_two.py::test_fails"].startswith("FAILED ")
     assert "FAILED test_two.py::test_fails (1 busy): AssertionError: one is not two" in out.stdout
-    assert _burners_running() == []
+    assert _burners_running(out.pid) == []
 
 
 def test_bench_stop_time() -> None:
@@ -149,3 +151,31 @@ def test_bench_stop_time() -> None:
     # signal, workers, burners, median, worst, exit status, within 2 s (times not pinned)
     assert cells[:3] == ["SIGINT", "1", "0"] and cells[5] == "130"
     assert float(cells[3]) == float(cells[4]) > 0 and cells[6] in ("yes", "NO")
+
+
+def test_run_busy_with_no_test_fails_loudly(tmp_path: Path) -> None:
+    cmd = [
+        sys.executable,
+        str(SCRIPTS / "run_busy.py"),
+        "--busy",
+        "1",
+        "--",
+        str(tmp_path / "x.py"),
+    ]
+    out = _popen(cmd)
+    assert out.returncode == 1
+    assert out.stderr.strip().splitlines()[-1].startswith("run_busy: pytest exit 4 with 1 busy")
+    assert _burners_running(out.pid) == []
+
+
+class _Ended(subprocess.CompletedProcess[str]):
+    pid: int
+
+
+def _popen(cmd: list[str]) -> _Ended:
+    """Run ``cmd`` to its end; its exit status, output and pid."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stdout, stderr = proc.communicate(timeout=600)
+    out = _Ended(cmd, proc.returncode, stdout, stderr)
+    out.pid = proc.pid
+    return out
