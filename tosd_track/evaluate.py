@@ -129,7 +129,7 @@ def score_stack(
     """
     stack = stack_for(stack) if isinstance(stack, str) else stack
     results = Path(results)
-    if not results.is_dir():
+    if not results.is_dir() and not allow_empty:  # a bench whose every run failed has none
         raise ResultFormatError(f"{results}: results folder not found")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")  # collected in the report instead
