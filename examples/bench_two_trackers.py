@@ -5,7 +5,7 @@
 
 With no ``--data`` it runs on the shared OTB sequence ``Crossing`` (``../shared/data/otb``) when
 it is there, otherwise (or with ``--demo``) on a small dataset written from the generated demo scene
-(``tosd_track.demo.demo_sequence``) into a temporary folder in the OTB layout.
+(``tosd_track.commands.demo.demo_sequence``) into a temporary folder in the OTB layout.
 """
 
 from __future__ import annotations
@@ -16,16 +16,16 @@ from pathlib import Path
 
 import cv2
 
-from tosd_track.benchmark import BenchConfig, run_benchmark
+from tosd_track.commands.bench import BenchConfig, run_benchmark
 from tosd_track.errors import TosdError
-from tosd_track.report import report_table
+from tosd_track.report.tables import report_table
 
 SHARED_OTB = Path(__file__).resolve().parents[1].parent / "shared/data/otb"
 
 
 def write_demo_dataset(root: Path, n_frames: int) -> Path:
     """The demo scene as one OTB sequence ``Demo`` (``img/0001.jpg``..., ``groundtruth_rect.txt``)."""
-    from tosd_track.demo import demo_sequence
+    from tosd_track.commands.demo import demo_sequence
 
     frames, boxes = demo_sequence(n_frames=n_frames)
     seq = root / "Demo"

@@ -4,7 +4,7 @@
 
 With no argument it tracks the shared OTB sequence ``Crossing`` (``../shared/data/otb``) when it
 is there, otherwise (or with ``--demo``) the generated demo scene
-(``tosd_track.demo.demo_sequence``). A video file or
+(``tosd_track.commands.demo.demo_sequence``). A video file or
 a folder of frames needs the initial box ``x,y,w,h`` (pixels in the first frame); an OTB or VOT
 sequence folder starts from its first ground-truth box.
 """
@@ -36,7 +36,7 @@ def frames_and_box(
         if CROSSING.is_dir() and not demo:
             source = str(CROSSING)
         else:
-            from tosd_track.demo import demo_sequence
+            from tosd_track.commands.demo import demo_sequence
 
             frames, boxes = demo_sequence(n_frames=60)
             x, y, w, h = (float(v) for v in boxes[0])

@@ -24,11 +24,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.config import CONFIG_DIR, TrackerConfig, load_config, tomllib
 from tosd_track.datasets import load_otb, select_sequences
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.ope import evaluate_ope
-from tosd_track.threads import single_thread
-from tosd_track.tracker import Tracker
+from tosd_track.tracker.config import CONFIG_DIR, TrackerConfig, load_config, tomllib
+from tosd_track.tracker.tosd_tracker import Tracker
 
 #: each part of the default and the setting that switches it off
 VARIANTS: dict[str, dict[str, Any]] = {

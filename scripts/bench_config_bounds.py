@@ -9,7 +9,7 @@ makes frames cheaper) and one key (or a key and the key it needs: ``search_facto
 that costs most. Each runs in its own process, one thread: ``init`` and ``--frames`` updates; the
 table gives the slowest update's wall time, its CPU time (the process's, every thread: what
 other processes on a busy machine do not inflate) and the process's peak resident memory. The
-ranges in ``tosd_track/config.py`` are chosen so that every row stays under the budget of
+ranges in ``tosd_track/tracker/config.py`` are chosen so that every row stays under the budget of
 1 s and 1 GiB a frame (``docs/config.md``). A ``lost`` row forces a lost target (every frame
 below the lost bar), so that the full-frame search of ``redetect_tiles`` runs every frame.
 """
@@ -28,7 +28,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.config import TrackerConfig
+from tosd_track.tracker.config import TrackerConfig
 
 BASE: dict[str, Any] = {"max_upsample": 100.0}
 LOST: dict[str, Any] = {"lost_threshold": 1.0, "update_threshold": 1.0, "redetect_after": 1}
@@ -68,8 +68,8 @@ ROWS: dict[str, dict[str, Any]] = {
 
 def _one(sequence: str, frames: int, overrides: dict[str, Any]) -> dict[str, float]:
     from tosd_track.datasets import load_otb_sequence
-    from tosd_track.threads import single_thread
-    from tosd_track.tracker import Tracker
+    from tosd_track.execution.threads import single_thread
+    from tosd_track.tracker.tosd_tracker import Tracker
 
     seq = load_otb_sequence(Path(sequence))[0]
     images = [seq.frame(i) for i in range(frames + 1)]

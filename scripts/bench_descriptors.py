@@ -27,16 +27,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.augment import random_view
-from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import hsv_bin_index
+from tosd_track.descriptors.augment import random_view
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, prepare_inputs
 from tosd_track.descriptors.objects import ObjectDescriptors, describe_masks
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.matching import matching_metrics
-from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
-from tosd_track.threads import single_thread
-from tosd_track.tracking.geometry import is_grey, object_crop
+from tosd_track.tracker.config import TrackerConfig, load_config
+from tosd_track.tracker.geometry import is_grey, object_crop
+from tosd_track.tracker.segmentation import Segmenter, SuperpixelSegmenter, segment_object
 
 
 def _describe(

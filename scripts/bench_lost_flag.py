@@ -3,7 +3,7 @@
     python scripts/bench_lost_flag.py ../shared/data/otb --trackers tosd:fusion --sequences Dog Car4
 
 Runs every tracker (made by the registry) one pass over every sequence through the library's
-one tracker loop (:func:`tosd_track.runner.run_frames`, one thread) and compares the lost flag of
+one tracker loop (:func:`tosd_track.evaluation.runner.run_frames`, one thread) and compares the lost flag of
 each frame (``result.lost``; a tracker without one never reports lost) with the truth:
 
 * precision: frames flagged lost where the box's IoU with the truth is 0, over frames flagged lost;
@@ -28,10 +28,10 @@ from numpy.typing import NDArray
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import Sequence, load_otb, select_sequences
-from tosd_track.metrics.overlap import box_iou
+from tosd_track.evaluation.runner import OnePassSchedule, prefetch_frames, run_frames
+from tosd_track.execution.threads import single_thread
+from tosd_track.regions.overlap import box_iou
 from tosd_track.registry import make_tracker
-from tosd_track.runner import OnePassSchedule, prefetch_frames, run_frames
-from tosd_track.threads import single_thread
 
 
 @dataclass(frozen=True)

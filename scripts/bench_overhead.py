@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.benchmark import BenchConfig, run_benchmark, tracker_folder
+from tosd_track.commands.bench import BenchConfig, run_benchmark, tracker_folder
 
 
 def main() -> None:

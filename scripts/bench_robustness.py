@@ -3,7 +3,7 @@
     python scripts/bench_robustness.py ../shared/data/otb --trackers tosd:fusion cv:CSRT [--perturbations 12]
 
 Every tracker runs every sequence once from the true first box (OPE) and once from each of the
-first ``--perturbations`` boxes of ``tosd_track.runner.SRE_PERTURBATIONS`` (OTB's 8 shifts by
+first ``--perturbations`` boxes of ``tosd_track.evaluation.runner.SRE_PERTURBATIONS`` (OTB's 8 shifts by
 10% of the target size and 4 scalings 0.8-1.2). Scored against the true boxes of every frame.
 A one-pass run over so few sequences hinges on a handful of frames where a tracker keeps or
 loses its target; the mean over perturbed starts says how it fares on sequences it has not
@@ -22,10 +22,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_otb, select_sequences
+from tosd_track.evaluation.runner import SRE_PERTURBATIONS, run_ope, sre_init_boxes
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
-from tosd_track.runner import SRE_PERTURBATIONS, run_ope, sre_init_boxes
-from tosd_track.threads import single_thread
 
 _SEQS: list = []
 

@@ -34,18 +34,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track.augment import random_view
-from tosd_track.config import load_config
 from tosd_track.datasets import load_otb, select_sequences
 from tosd_track.descriptors import shape_descriptors
+from tosd_track.descriptors.augment import random_view
 from tosd_track.descriptors.keypoints import DETECTORS, detect_salient_points
+from tosd_track.evaluation.runner import run_ope
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.matching import matching_metrics
 from tosd_track.metrics.ope import evaluate_ope
-from tosd_track.runner import run_ope
-from tosd_track.segmentation import SuperpixelSegmenter, segment_object
-from tosd_track.threads import single_thread
-from tosd_track.tracker import Tracker
-from tosd_track.tracking.geometry import is_grey, object_crop
+from tosd_track.tracker.config import load_config
+from tosd_track.tracker.geometry import is_grey, object_crop
+from tosd_track.tracker.segmentation import SuperpixelSegmenter, segment_object
+from tosd_track.tracker.tosd_tracker import Tracker
 
 
 def _repeatability(

@@ -25,7 +25,7 @@ untimed run that writes the bytecode and numba caches):
 
 * ours in-process: ``score_stack`` (``score`` for VOT2018) in one Python process that has
   already imported tosd-track;
-* ours cold: ``python -m tosd_track.cli score vot [--stack NAME]`` as a fresh process (the
+* ours cold: ``python -m tosd_track.commands.cli score vot [--stack NAME]`` as a fresh process (the
   interpreter's start included; it writes its report, for VOT2018 also the plots and page);
 * the toolkit: ``vot analysis --workspace WS TRACKERS --format json`` as a fresh process, its
   workspace ``cache/`` deleted before each run;
@@ -61,10 +61,10 @@ from tosd_track.datasets.sequence import Sequence  # noqa: E402
 from tosd_track.datasets.vot import load_vot  # noqa: E402
 from tosd_track.datasets.vot2020_like import make_vot2020_like  # noqa: E402
 from tosd_track.integrations.vot_workspace import write_workspace  # noqa: E402
-from tosd_track.masks import MaskRegion  # noqa: E402
 from tosd_track.metrics.multistart import anchor_frames, run_frames  # noqa: E402
-from tosd_track.region_list import MASK, RegionList, region_binary, region_lines  # noqa: E402
-from tosd_track.report import upgrade_report  # noqa: E402
+from tosd_track.regions.lists import MASK, RegionList, region_binary, region_lines  # noqa: E402
+from tosd_track.regions.masks import MaskRegion  # noqa: E402
+from tosd_track.report.tables import upgrade_report  # noqa: E402
 
 ST, LT, V18 = "vot2020/shortterm", "vot2020/longterm", "vot2018"
 Item = int | NDArray[np.float64] | MaskRegion
@@ -305,11 +305,11 @@ def trackers_ini(ws: Path, n_trackers: int) -> None:
 _INPROCESS = """
 import json, sys, time, warnings
 warnings.simplefilter("ignore")
-from tosd_track.evaluate import score
+from tosd_track.commands.score import score
 try:
-    from tosd_track.evaluate import score_stack
+    from tosd_track.commands.score import score_stack
 except ImportError:  # a checkout from before report version 3
-    from tosd_track.stack_scoring import score_stack
+    from tosd_track.evaluation.stack_scoring import score_stack
 stack, results, data, out, repeats = sys.argv[1:6]
 def run():
     if stack == "vot2018":
@@ -359,7 +359,7 @@ def cold(
 
 
 def cli_command(stack: str, results: Path, data: Path, out: Path) -> list[str]:
-    cmd = [sys.executable, "-m", "tosd_track.cli", "score", "vot"]
+    cmd = [sys.executable, "-m", "tosd_track.commands.cli", "score", "vot"]
     if stack != V18:
         cmd += ["--stack", stack]
     return [*cmd, "--results", str(results), "--data", str(data), "--out", str(out)]

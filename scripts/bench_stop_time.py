@@ -97,7 +97,7 @@ def running(pid: int) -> bool:
 
 def stop_time(data: Path, out: Path, workers: int, sig: signal.Signals) -> tuple[float, int]:
     """Seconds from ``sig`` until the bench and its workers are gone; the bench's exit status."""
-    cmd = [sys.executable, "-m", "tosd_track.cli", "bench", "otb", str(data)]
+    cmd = [sys.executable, "-m", "tosd_track.commands.cli", "bench", "otb", str(data)]
     cmd += ["--trackers", "tosd:fusion", "--out", str(out), "--workers", str(workers)]
     proc = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True

@@ -40,9 +40,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_pysot_json
+from tosd_track.evaluation.scoring import score_otb_results
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.results import find_result_file, read_otb_result
-from tosd_track.scoring import score_otb_results
 
 Timed = tuple[float, float, float, float]  # with loading (s), without (s), AUC, P@20
 
@@ -182,7 +182,7 @@ def cold_runs(args: argparse.Namespace, folder: Path, tmp: Path) -> dict[str, fl
         "tosd-track score otb (report, plots, page)": [
             sys.executable,
             "-m",
-            "tosd_track.cli",
+            "tosd_track.commands.cli",
             "score",
             "otb",
             "--results",

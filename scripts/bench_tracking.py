@@ -20,10 +20,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_otb, select_sequences
+from tosd_track.evaluation.runner import run_ope
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.ope import evaluate_ope
 from tosd_track.registry import make_tracker
-from tosd_track.runner import run_ope
-from tosd_track.threads import single_thread
 
 
 def main() -> None:

@@ -17,10 +17,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import load_vot
+from tosd_track.evaluation.runner import run_supervised
+from tosd_track.execution.threads import single_thread
 from tosd_track.metrics.vot import evaluate_vot
 from tosd_track.registry import make_tracker
-from tosd_track.runner import run_supervised
-from tosd_track.threads import single_thread
 
 
 def main() -> None:

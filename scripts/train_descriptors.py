@@ -31,14 +31,14 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tosd_track import augment
-from tosd_track.config import TrackerConfig, load_config
 from tosd_track.datasets import load_vot
+from tosd_track.descriptors import augment
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, n_parameters, prepare_inputs
 from tosd_track.descriptors.losses import object_level_loss, point_level_loss
-from tosd_track.segmentation import Segmenter, SuperpixelSegmenter, segment_object
-from tosd_track.threads import single_thread
-from tosd_track.tracking.geometry import is_grey, object_crop
+from tosd_track.execution.threads import single_thread
+from tosd_track.tracker.config import TrackerConfig, load_config
+from tosd_track.tracker.geometry import is_grey, object_crop
+from tosd_track.tracker.segmentation import Segmenter, SuperpixelSegmenter, segment_object
 
 SKIMAGE = (
     "astronaut",
@@ -115,7 +115,7 @@ def random_view(
     cfg: TrackerConfig | None = None,
     grey_image: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A positive view of an object (:func:`tosd_track.augment.random_view`, ``TRAINING``
+    """A positive view of an object (:func:`tosd_track.descriptors.augment.random_view`, ``TRAINING``
     ranges): image, mask, box, homography. The box is that of the warped mask.
 
     With a ``segmenter`` (and the ``cfg`` giving its colour bins and mask threshold), the view's

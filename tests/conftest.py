@@ -22,7 +22,7 @@ SHARED = REPO.parent / "shared" / "data"
 
 
 #: the command, as a subprocess runs it
-EXE = [sys.executable, "-m", "tosd_track.cli"]
+EXE = [sys.executable, "-m", "tosd_track.commands.cli"]
 
 
 def run_cli(

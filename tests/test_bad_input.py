@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tosd_track.benchmark import BenchConfig
-from tosd_track.config import TrackerConfig, load_config
+from tosd_track.commands.bench import BenchConfig
+from tosd_track.commands.score import score
 from tosd_track.datasets import Sequence
 from tosd_track.errors import ConfigError, ResultFormatError
-from tosd_track.evaluate import score
+from tosd_track.evaluation.scoring import score_vot_results
 from tosd_track.results import find_result_file
 from tosd_track.results.vot import find_vot_results
-from tosd_track.scoring import score_vot_results
+from tosd_track.tracker.config import TrackerConfig, load_config
 
 from .conftest import run_cli, write_otb_sequence
 

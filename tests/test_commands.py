@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.benchmark import BenchConfig, run_benchmark
+from tosd_track.commands.bench import BenchConfig, run_benchmark
 
 from .conftest import EXE, run_cli, write_otb_sequence
 from .deadlines import interrupt_mid_run, wait_for
@@ -287,7 +287,7 @@ def test_ctrl_c_exit_code(tmp_path: Path) -> None:
 
 def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     ray = pytest.importorskip("ray")
-    from tosd_track.benchmark import RayExecutor
+    from tosd_track.commands.bench import RayExecutor
 
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
     data = _dataset(tmp_path / "ds", ("A", "B"))

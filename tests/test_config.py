@@ -14,7 +14,12 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.config import (
+from tosd_track.descriptors import hsv_bin_index
+from tosd_track.descriptors.fusion import CUES, Cue, CueInput, register_cue
+from tosd_track.descriptors.keypoints import DETECTORS
+from tosd_track.descriptors.objects import describe_masks
+from tosd_track.errors import ConfigError
+from tosd_track.tracker.config import (
     CONFIG_DIR,
     Range,
     TrackerConfig,
@@ -24,18 +29,13 @@ from tosd_track.config import (
     load_config,
     tomllib,
 )
-from tosd_track.descriptors import hsv_bin_index
-from tosd_track.descriptors.fusion import CUES, Cue, CueInput, register_cue
-from tosd_track.descriptors.keypoints import DETECTORS
-from tosd_track.descriptors.objects import describe_masks
-from tosd_track.errors import ConfigError
-from tosd_track.segmentation import (
+from tosd_track.tracker.segmentation import (
     SEGMENTERS,
     GridSegmenter,
     SuperpixelSegmenter,
     register_segmenter,
 )
-from tosd_track.tracker import Tracker
+from tosd_track.tracker.tosd_tracker import Tracker
 
 from .conftest import REPO, run_cli
 
@@ -101,14 +101,14 @@ def test_every_field_is_documented_and_bounded() -> None:
             assert all(v in bounds for v in defaults), name
     assert get_args(HINTS["salient_detector"]) == DETECTORS
     # the segmentation's own names for the SLIC variants
-    from tosd_track.segmentation import SLIC_ALGORITHMS
+    from tosd_track.tracker.segmentation import SLIC_ALGORITHMS
 
     assert set(get_args(HINTS["superpixel_algorithm"])) == set(SLIC_ALGORITHMS)
 
 
 def test_the_docs_table_is_generated() -> None:
     docs = (REPO / "docs" / "config.md").read_text()
-    assert config_table() in docs, "regenerate docs/config.md: python -m tosd_track.config"
+    assert config_table() in docs, "regenerate docs/config.md: python -m tosd_track.tracker.config"
 
 
 # -- bases --------------------------------------------------------------------------------------

@@ -240,7 +240,7 @@ def test_absent_frames_miss_or_excluded() -> None:
 def test_score_otb_under_pytracking_writes_its_name_and_figures(
     published: Path, tmp_path: Path
 ) -> None:
-    from tosd_track.evaluate import score
+    from tosd_track.commands.score import score
 
     report = score(
         "otb",
@@ -258,12 +258,12 @@ def test_score_otb_under_pytracking_writes_its_name_and_figures(
 
     from jsonschema import validate
 
-    schema = Path(__file__).parents[1] / "tosd_track/schemas/report-v3.schema.json"
+    schema = Path(__file__).parents[1] / "tosd_track/report/schemas/report-v3.schema.json"
     validate(json.loads((tmp_path / "out/report.json").read_text()), json.loads(schema.read_text()))
 
 
 def test_a_refused_sequence_is_left_out_with_the_reason(tmp_path: Path) -> None:
-    from tosd_track.evaluate import score
+    from tosd_track.commands.score import score
 
     from .conftest import write_otb_sequence
 
@@ -359,8 +359,8 @@ def test_matlab_colon_is_symmetric() -> None:
 
 
 def test_cli_choices_are_the_conventions_that_fit_the_report() -> None:
-    from tosd_track.cli import _SCORE_CONVENTIONS
-    from tosd_track.protocols import OnePass
+    from tosd_track.commands.cli import _SCORE_CONVENTIONS
+    from tosd_track.evaluation.protocols import OnePass
 
     fit = [
         n
@@ -385,7 +385,7 @@ def test_a_sequence_with_no_counted_frame_is_a_dataset_error() -> None:
 
 
 def test_rule_effects_and_the_rest_add_up_to_each_difference() -> None:
-    from tosd_track.convention_study import _Inputs, _row, _score
+    from tosd_track.commands.conventions import _Inputs, _row, _score
 
     names, gts, preds, absent = generated_case()
     gc, pc = without_refused(gts, preds)

@@ -8,7 +8,7 @@ import pytest
 
 from tosd_track.datasets import OTB_SPANS, load_otb, load_otb_sequence, load_vot, load_vot_sequence
 from tosd_track.errors import DatasetError, FrameError, TosdError
-from tosd_track.regions import init_box, polygons_to_boxes_area, polygons_to_boxes_minmax
+from tosd_track.regions.shapes import init_box, polygons_to_boxes_area, polygons_to_boxes_minmax
 
 from .conftest import write_images, write_otb_sequence
 

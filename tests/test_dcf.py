@@ -1,4 +1,4 @@
-"""The correlation filters (tosd_track.tracking.dcf): translation, learning rate, scale, and the
+"""The correlation filters (tosd_track.tracker.dcf): translation, learning rate, scale, and the
 tracker with ``template_model = "dcf"`` and ``scale_model = "dsst"``."""
 
 from __future__ import annotations
@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from tosd_track import ConfigError
-from tosd_track.config import TrackerConfig
-from tosd_track.tracker import Tracker
-from tosd_track.tracking.dcf import (
+from tosd_track.tracker.config import TrackerConfig
+from tosd_track.tracker.dcf import (
     CorrelationFilter,
     FilterMatcher,
     ScaleFilter,
     dcf_features,
     gaussian_label,
 )
+from tosd_track.tracker.tosd_tracker import Tracker
 
 from .test_tracker import _scene
 

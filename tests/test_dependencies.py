@@ -18,13 +18,13 @@ from collections import defaultdict
 import pytest
 from packaging.requirements import Requirement
 
-from tosd_track.config import tomllib
+from tosd_track.tracker.config import tomllib
 
 from .conftest import REPO
 
 #: module -> the extra its optional imports belong to (their own one-line error names it)
 EXTRA_OF = {
-    "tosd_track/benchmark.py": "ray",
+    "tosd_track/commands/bench.py": "ray",
     "tosd_track/integrations/trax.py": "vot",
     "tosd_track/integrations/got10k.py": "got10k",
 }

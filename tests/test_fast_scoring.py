@@ -17,11 +17,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.conftest import SHARED
-from tosd_track.charts import Chart, Curve, figure_png, figure_svg, nice_ticks
-from tosd_track.datasets import textio
 from tosd_track.errors import ResultFormatError
+from tosd_track.files import textio
+from tosd_track.report.charts import Chart, Curve, figure_png, figure_svg, nice_ticks
 
-HEAVY = ("torch", "filterpy", "kornia", "tosd_track.tracker", "matplotlib")
+HEAVY = ("torch", "filterpy", "kornia", "tosd_track.tracker.tosd_tracker", "matplotlib")
 
 # values as result files write them: integers, decimals, exponents, signs, nan, junk
 value = st.one_of(
@@ -150,10 +150,10 @@ def test_cli_and_score_import_no_tracker_torch_or_matplotlib(tmp_path: Path) -> 
         pytest.skip(f"real benchmark data not available: {gt} or {folder} is absent")
     (tmp_path / "res").mkdir()
     (tmp_path / "res" / "SiamFC").symlink_to(folder)
-    show = "import sys; print('MODULES', *(m for m in sys.modules if m.split('.')[0] in {'torch', 'filterpy', 'kornia', 'matplotlib'} or m == 'tosd_track.tracker'))"
-    assert _modules_after("import tosd_track.cli\n" + show, tmp_path) == set()
+    show = "import sys; print('MODULES', *(m for m in sys.modules if m.split('.')[0] in {'torch', 'filterpy', 'kornia', 'matplotlib'} or m == 'tosd_track.tracker.tosd_tracker'))"
+    assert _modules_after("import tosd_track.commands.cli\n" + show, tmp_path) == set()
     run = (
-        "import sys\nfrom tosd_track.cli import main\n"
+        "import sys\nfrom tosd_track.commands.cli import main\n"
         f"rc = main(['score', 'otb', '--results', 'res', '--gt', {str(gt)!r}, '--out', 'out', '--summary'])\n"
         "assert rc == 0\n" + show
     )

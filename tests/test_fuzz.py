@@ -22,16 +22,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tosd_track.benchmark import BenchConfig
-from tosd_track.config import TrackerConfig, load_config
+from tosd_track.commands.bench import BenchConfig
 from tosd_track.datasets import load_otb_sequence, load_pysot_json, load_vot_sequence
 from tosd_track.errors import TosdError
-from tosd_track.metrics.mask_raster import toolkit_overlaps
-from tosd_track.region_list import RegionList
+from tosd_track.regions.lists import RegionList
+from tosd_track.regions.mask_raster import toolkit_overlaps
 from tosd_track.results import read_otb_result, read_vot_result
 from tosd_track.results.multistart import read_region_file
 from tosd_track.results.otb import read_times
-from tosd_track.submission import check_archive
+from tosd_track.submission.pack import check_archive
+from tosd_track.tracker.config import TrackerConfig, load_config
 
 from .conftest import write_images
 
@@ -403,7 +403,7 @@ def test_any_config_in_range_tracks(values: dict[str, Any]) -> None:
     keys (a TosdError); otherwise it tracks without an exception or a numeric warning."""
     import numpy as np
 
-    from tosd_track.tracker import Tracker
+    from tosd_track.tracker.tosd_tracker import Tracker
 
     try:
         cfg = dataclasses.replace(TrackerConfig(), **values)

@@ -15,12 +15,12 @@ import pytest
 
 from tosd_track.integrations.vot_workspace import MARKER
 
-EXE = [sys.executable, "-m", "tosd_track.cli"]
+EXE = [sys.executable, "-m", "tosd_track.commands.cli"]
 
 
 def cli(*args: str, prelude: str = "") -> subprocess.CompletedProcess[str]:
     """``tosd-track ARGS``; ``prelude`` is Python run first in that process (fault injection)."""
-    code = f"import sys\n{prelude}\nfrom tosd_track.cli import main\nsys.exit(main(sys.argv[1:]))"
+    code = f"import sys\n{prelude}\nfrom tosd_track.commands.cli import main\nsys.exit(main(sys.argv[1:]))"
     return subprocess.run(
         [sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=300
     )

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import torch
 
-from tosd_track.config import load_config
 from tosd_track.descriptors.learned import WEIGHTS, TOSDNet, n_parameters, prepare_inputs
 from tosd_track.descriptors.losses import object_level_loss, point_level_loss
+from tosd_track.tracker.config import load_config
 
 
 def _batch(seed: int = 0, b: int = 4, p: int = 24) -> tuple[torch.Tensor, ...]:

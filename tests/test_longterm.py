@@ -16,17 +16,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tosd_track.datasets.textio import read_lines
+from tosd_track.commands.score import score_stack
 from tosd_track.errors import ConfigError, ResultFormatError
-from tosd_track.evaluate import score_stack
+from tosd_track.files.textio import read_lines
 from tosd_track.metrics.longterm import (
     determine_thresholds,
     evaluate_longterm,
     precision_recall,
     tpr_curves,
 )
-from tosd_track.region_list import RegionList, parse_region_lines
-from tosd_track.report import report_table
+from tosd_track.regions.lists import RegionList, parse_region_lines
+from tosd_track.report.tables import report_table
 from tosd_track.results.longterm import read_confidence, read_longterm_runs
 
 from . import longterm_cases as cases

@@ -15,10 +15,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from tosd_track.errors import ResultFormatError
-from tosd_track.masks import MaskRegion, MaskRuns, mask_text, parse_mask, rle_decode, rle_encode
-from tosd_track.metrics.mask_raster import toolkit_overlaps
-from tosd_track.metrics.raster import raster_overlap
-from tosd_track.region_list import (
+from tosd_track.regions.lists import (
     MASK,
     RegionList,
     parse_region_lines,
@@ -26,6 +23,16 @@ from tosd_track.region_list import (
     region_binary,
     region_lines,
 )
+from tosd_track.regions.mask_raster import toolkit_overlaps
+from tosd_track.regions.masks import (
+    MaskRegion,
+    MaskRuns,
+    mask_text,
+    parse_mask,
+    rle_decode,
+    rle_encode,
+)
+from tosd_track.regions.raster import raster_overlap
 
 SMALL = np.array([[0, 1, 1, 0], [1, 1, 1, 1], [0, 0, 1, 0]], dtype=bool)
 

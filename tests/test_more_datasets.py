@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 
+from tosd_track.commands.score import score
 from tosd_track.datasets import (
     ONE_PASS_DATASETS,
     load_dtb70,
@@ -25,8 +26,7 @@ from tosd_track.datasets import (
 )
 from tosd_track.datasets.uav123 import UAV123_SUBSEQUENCES, subsequence_range
 from tosd_track.errors import DatasetError
-from tosd_track.evaluate import score
-from tosd_track.protocols import KINDS, OnePass, protocol_for
+from tosd_track.evaluation.protocols import KINDS, OnePass, protocol_for
 from tosd_track.results import write_otb_result
 
 from .conftest import run_cli, shared_path, write_otb_sequence
@@ -419,7 +419,7 @@ def test_tc128_frame_range_and_gt_name(tmp_path: Path) -> None:
 
 
 def test_kinds_are_one_list() -> None:
-    from tosd_track.cli import _KINDS
+    from tosd_track.commands.cli import _KINDS
 
     assert _KINDS == KINDS and set(KINDS) == {"vot", *ONE_PASS_DATASETS}
     p = protocol_for("lasot")
@@ -522,7 +522,7 @@ def test_real_dtb70_surfing06() -> None:
 
 
 def test_real_dtb70_bench_and_score(tmp_path: Path) -> None:
-    from tosd_track.benchmark import BenchConfig, run_benchmark
+    from tosd_track.commands.bench import BenchConfig, run_benchmark
 
     data = shared_path("dtb70")
     cfg = BenchConfig(

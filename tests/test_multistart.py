@@ -19,11 +19,11 @@ import cv2
 import numpy as np
 import pytest
 
+from tosd_track.commands.score import score_stack
 from tosd_track.datasets.vot import load_vot, load_vot_sequence
 from tosd_track.datasets.vot2020_like import anchor_values, make_vot2020_like
 from tosd_track.errors import DatasetError, ResultFormatError
-from tosd_track.evaluate import score_stack
-from tosd_track.masks import MaskRegion
+from tosd_track.evaluation.multistart_run import run_multistart, write_multistart_runs
 from tosd_track.metrics.multistart import (
     anchor_frames,
     evaluate_multistart,
@@ -31,15 +31,15 @@ from tosd_track.metrics.multistart import (
     multistart_sequence,
     run_frames,
 )
-from tosd_track.multistart_run import run_multistart, write_multistart_runs
-from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+from tosd_track.regions.lists import RECTANGLE, SPECIAL, RegionList
+from tosd_track.regions.masks import MaskRegion
 from tosd_track.results import read_vot_result
 from tosd_track.results.multistart import (
     read_multistart_runs,
     read_region_file,
     write_multistart_run,
 )
-from tosd_track.tracker import TrackResult
+from tosd_track.tracker.tosd_tracker import TrackResult
 
 from .conftest import run_cli, shared_path
 
@@ -336,7 +336,7 @@ def test_stack_report_and_plots_replaced_together(
     def broken(*args: object, **kwargs: object) -> list[Path]:
         raise RuntimeError("a plot failed")
 
-    monkeypatch.setattr("tosd_track.charts.figure_png", broken)
+    monkeypatch.setattr("tosd_track.report.charts.figure_png", broken)
     with pytest.raises(RuntimeError, match="a plot failed"):
         score_stack("vot2020/shortterm", tmp_path / "results", vot2020_like, out=out)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

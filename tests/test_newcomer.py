@@ -17,18 +17,18 @@ import numpy as np
 import pytest
 
 from tosd_track import __version__
-from tosd_track.benchmark import BenchConfig
-from tosd_track.config import available_configs
+from tosd_track.commands.bench import BenchConfig
 from tosd_track.datasets import Sequence
 from tosd_track.errors import ConfigError
-from tosd_track.regions import polygons_to_boxes_area, polygons_to_boxes_minmax
+from tosd_track.evaluation.runner import SupervisedSchedule
+from tosd_track.regions.shapes import polygons_to_boxes_area, polygons_to_boxes_minmax
 from tosd_track.registry import known_trackers
 from tosd_track.results import write_otb_result
-from tosd_track.runner import SupervisedSchedule
+from tosd_track.tracker.config import available_configs
 
 from .conftest import REPO, write_otb_sequence
 
-SCHEMA = json.loads((REPO / "tosd_track/schemas/report-v3.schema.json").read_text())
+SCHEMA = json.loads((REPO / "tosd_track/report/schemas/report-v3.schema.json").read_text())
 # wide help lines: argparse would otherwise break `tosd:fusion-learned` at its hyphen
 ENV = {**os.environ, "COLUMNS": "500"}
 
@@ -55,7 +55,7 @@ def one_line_error(out: subprocess.CompletedProcess[str], needle: str) -> None:
 
 
 def test_version_and_python_m_tosd_track() -> None:
-    for exe in (["-m", "tosd_track"], ["-m", "tosd_track.cli"]):
+    for exe in (["-m", "tosd_track"], ["-m", "tosd_track.commands.cli"]):
         out = run(*exe, "--version")
         assert out.returncode == 0 and out.stdout.strip() == f"tosd-track {__version__}", out
     out = cli("demo", "--help")
@@ -87,7 +87,7 @@ def test_top_level_help_is_plain_text_with_examples() -> None:
 
 
 def test_help_lists_the_trackers_and_configurations() -> None:
-    from tosd_track.cli import _CV_PEERS
+    from tosd_track.commands.cli import _CV_PEERS
     from tosd_track.peers.opencv import OPENCV_TRACKERS
 
     assert _CV_PEERS == OPENCV_TRACKERS  # the CLI's copy, kept to spare --help importing cv2
@@ -102,23 +102,35 @@ def test_help_lists_the_trackers_and_configurations() -> None:
 
 def test_help_imports_no_tracker_opencv_or_torch() -> None:
     for args in (["--help"], ["bench", "--help"], ["--version"]):
-        out = run("-X", "importtime", "-m", "tosd_track.cli", *args)
+        out = run("-X", "importtime", "-m", "tosd_track.commands.cli", *args)
         assert out.returncode == 0, out.stderr
         modules = {line.split("|")[-1].strip() for line in out.stderr.splitlines() if "|" in line}
-        heavy = {"tosd_track.tracker", "cv2", "torch", "filterpy", "kornia", "scipy", "numpy"}
+        heavy = {
+            "tosd_track.tracker.tosd_tracker",
+            "cv2",
+            "torch",
+            "filterpy",
+            "kornia",
+            "scipy",
+            "numpy",
+        }
         assert not heavy & modules, (args, heavy & modules)
 
 
 def test_import_tosd_track_is_light_and_tracker_classes_load_on_use() -> None:
     code = (
         "import sys, tosd_track\n"
-        "assert 'tosd_track.tracker' not in sys.modules and 'cv2' not in sys.modules\n"
+        "assert 'tosd_track.tracker.tosd_tracker' not in sys.modules and 'cv2' not in sys.modules\n"
         "from tosd_track import Tracker, TrackerCV, TrackResult\n"
         "print(Tracker.__module__, TrackerCV.__module__, TrackResult.__name__)\n"
     )
     out = run("-c", code)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["tosd_track.tracker", "tosd_track.opencv_api", "TrackResult"]
+    assert out.stdout.split() == [
+        "tosd_track.tracker.tosd_tracker",
+        "tosd_track.integrations.opencv",
+        "TrackResult",
+    ]
 
 
 # 5. --workers 0 names the option and the value
@@ -262,7 +274,7 @@ def test_example_bench_two_trackers(tmp_path: Path) -> None:
 
 def test_tracker_cv_speaks_opencv() -> None:
     from tosd_track import Tracker, TrackerCV
-    from tosd_track.demo import demo_sequence
+    from tosd_track.commands.demo import demo_sequence
 
     frames, boxes = demo_sequence(n_frames=4)
     cv_tracker, ours = TrackerCV.create("color"), Tracker("color")

@@ -18,11 +18,11 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track import cli
+from tosd_track.commands import cli
 from tosd_track.datasets import load_otb_sequence
 from tosd_track.results import read_otb_result
 from tosd_track.results.otb import otb_result_text
-from tosd_track.tracker import TrackResult
+from tosd_track.tracker.tosd_tracker import TrackResult
 
 from .conftest import REPO
 
@@ -94,7 +94,7 @@ def test_track_prints_what_score_gives(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     data, ref = crossing
-    monkeypatch.setattr("tosd_track.track.Tracker", Replay)
+    monkeypatch.setattr("tosd_track.commands.track.Tracker", Replay)
     out = tmp_path / "track"
     assert (
         cli.main(["track", str(data / "Crossing"), "--out", str(out), "--no-video", "--quiet"]) == 0
@@ -115,12 +115,12 @@ def test_track_prints_what_score_gives(
 def test_demo_prints_what_score_gives(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from tosd_track.demo import demo_sequence
+    from tosd_track.commands.demo import demo_sequence
 
     frames, gt = demo_sequence()
     (tmp_path / "boxes.txt").write_text(otb_result_text(_bad_rows(gt)))
     Replay.boxes = read_otb_result(tmp_path / "boxes.txt")  # as score will read them
-    monkeypatch.setattr("tosd_track.demo.Tracker", Replay)
+    monkeypatch.setattr("tosd_track.commands.demo.Tracker", Replay)
     assert cli.main(["demo", "--out", str(tmp_path / "demo")]) == 0
     printed = re.search(r"success AUC (\d\.\d{3})", capsys.readouterr().out)
     assert printed is not None

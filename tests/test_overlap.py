@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from shapely.geometry import Polygon, box
 
-from tosd_track.metrics.overlap import (
+from tosd_track.regions.overlap import (
     box_iou,
     center_error,
     normalized_center_error,

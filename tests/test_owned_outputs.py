@@ -19,10 +19,10 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.annotate import VideoWriter
+from tosd_track.commands.annotate import VideoWriter
 from tosd_track.errors import TrackerStateError
-from tosd_track.outputs import MANIFEST_NAME
-from tosd_track.report import md_cell, report_table
+from tosd_track.files.outputs import MANIFEST_NAME
+from tosd_track.report.tables import md_cell, report_table
 
 from .conftest import write_otb_sequence
 from .test_commands import EXE, _one_line_error, cli
@@ -381,7 +381,7 @@ def test_http_mp4_that_cannot_be_read_gets_the_index_hint(tmp_path: Path) -> Non
 def test_unreadable_tracker_folder_is_named_with_its_reason(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import tosd_track.scoring as scoring
+    import tosd_track.evaluation.scoring as scoring
 
     boxes = np.array([(10.0, 20.0, 16.0, 16.0)] * 3)
     write_otb_sequence(tmp_path / "ds", "S", boxes)
@@ -475,7 +475,7 @@ class _GatedSegmenter:
     """Superpixels, but an armed call waits (inside ``update``) until the test lets it go."""
 
     def __init__(self) -> None:
-        from tosd_track.segmentation import SuperpixelSegmenter
+        from tosd_track.tracker.segmentation import SuperpixelSegmenter
 
         self.inner = SuperpixelSegmenter(12, 4, "slico")
         self.armed, self.inside, self.go = False, threading.Event(), threading.Event()

@@ -10,14 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tosd_track.commands.score import score
 from tosd_track.datasets import load_pysot_json
 from tosd_track.errors import DatasetError
-from tosd_track.evaluate import score
 from tosd_track.results import write_otb_result
 
 jsonschema = pytest.importorskip("jsonschema")
 SCHEMA = json.loads(
-    (Path(__file__).resolve().parents[1] / "tosd_track/schemas/report-v3.schema.json").read_text()
+    (
+        Path(__file__).resolve().parents[1] / "tosd_track/report/schemas/report-v3.schema.json"
+    ).read_text()
 )
 
 
@@ -201,7 +203,7 @@ def test_published_vot_cli(
         [
             sys.executable,
             "-m",
-            "tosd_track.cli",
+            "tosd_track.commands.cli",
             "score",
             "vot",
             "--results",

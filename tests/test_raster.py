@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tosd_track.metrics.overlap import region_overlap
-from tosd_track.metrics.raster import raster_overlap
+from tosd_track.regions.overlap import region_overlap
+from tosd_track.regions.raster import raster_overlap
 
 
 def test_vot_rectangles_cover_x_to_x_plus_w_minus_1() -> None:
@@ -48,7 +48,7 @@ def test_close_to_exact_areas_for_large_regions(convention: str) -> None:
 
 
 def test_raster_rules_hold_the_conventions_differences() -> None:
-    from tosd_track.metrics.raster import RASTER_RULES, PysotRaster, VOTRaster
+    from tosd_track.regions.raster import RASTER_RULES, PysotRaster, VOTRaster
 
     vot, pys = RASTER_RULES["vot"], RASTER_RULES["pysot"]
     assert isinstance(vot, VOTRaster) and isinstance(pys, PysotRaster)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tosd_track.pool import NO_CPU_ENV
+from tosd_track.execution.pool import NO_CPU_ENV
 
 from .deadlines import wait_for
 from .test_commands import EXE
@@ -117,7 +117,7 @@ def test_a_task_ray_gives_up_on_is_lost_and_the_others_go_on(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     ray = pytest.importorskip("ray")
-    from tosd_track.pool import RAY_RETRIES, TaskLost, ray_map
+    from tosd_track.execution.pool import RAY_RETRIES, TaskLost, ray_map
 
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
 

@@ -12,11 +12,11 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.config import load_config
-from tosd_track.metrics.overlap import box_iou
-from tosd_track.tracker import Tracker
-from tosd_track.tracking.geometry import WorkingGeometry
-from tosd_track.tracking.redetect import tile_centres
+from tosd_track.regions.overlap import box_iou
+from tosd_track.tracker.config import load_config
+from tosd_track.tracker.geometry import WorkingGeometry
+from tosd_track.tracker.redetect import tile_centres
+from tosd_track.tracker.tosd_tracker import Tracker
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 SIZE = (320, 240)  # frame (W, H)

@@ -20,10 +20,10 @@ from tosd_track.datasets.redetection import (
 from tosd_track.datasets.vot2020_like import make_vot2020_like
 from tosd_track.errors import ConfigError, DatasetError
 from tosd_track.integrations.vot_workspace import write_workspace
-from tosd_track.masks import MaskRegion
-from tosd_track.metrics.mask_raster import toolkit_overlaps
 from tosd_track.metrics.unsupervised import sequence_accuracy
-from tosd_track.region_list import MASK, POLYGON, RECTANGLE, RegionList, parse_region_lines
+from tosd_track.regions.lists import MASK, POLYGON, RECTANGLE, RegionList, parse_region_lines
+from tosd_track.regions.mask_raster import toolkit_overlaps
+from tosd_track.regions.masks import MaskRegion
 
 #: the long-term stacks' settings (vot-toolkit 0.7.4, vot/stack/vot2020/longterm.yaml)
 STACK = Redetection(length=200, initialization=5, padding=2, scaling=3)

@@ -19,10 +19,10 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.evaluate import score
-from tosd_track.experiments import one_pass_stack
-from tosd_track.html_report import render_html_report, worst_frames
-from tosd_track.report import write_report
+from tosd_track.commands.score import score
+from tosd_track.evaluation.experiments import one_pass_stack
+from tosd_track.report.html import render_html_report, worst_frames
+from tosd_track.report.tables import write_report
 
 from .conftest import run_cli, write_otb_sequence
 
@@ -308,7 +308,7 @@ def test_report_files_are_replaced_together_or_not_at_all(
     def broken(*args: object, **kwargs: object) -> str:
         raise RuntimeError("the page failed")
 
-    monkeypatch.setattr("tosd_track.html_report.render_html_report", broken)
+    monkeypatch.setattr("tosd_track.report.html.render_html_report", broken)
     with pytest.raises(RuntimeError, match="the page failed"):  # ...whose page fails last
         score("otb", results, data=data, out=out)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched or left

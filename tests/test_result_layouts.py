@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tosd_track import cli
+from tosd_track.commands import cli
 from tosd_track.datasets import load_otb_sequence
 from tosd_track.errors import ResultFormatError
 from tosd_track.results.otb import find_one_pass_result, read_times

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from tosd_track.datasets import Sequence, load_otb
-from tosd_track.metrics.vot import FAILURE, INIT, REGION, UNKNOWN
-from tosd_track.runner import (
+from tosd_track.evaluation.runner import (
     SRE_PERTURBATIONS,
     prefetch_frames,
     run_ope,
     run_supervised,
     sre_init_boxes,
 )
-from tosd_track.tracker import Tracker, TrackResult
+from tosd_track.metrics.vot import FAILURE, INIT, REGION, UNKNOWN
+from tosd_track.tracker.tosd_tracker import Tracker, TrackResult
 
 from .conftest import write_images
 

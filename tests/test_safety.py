@@ -206,13 +206,13 @@ def test_unwritable_out_fails_before_any_run(tmp_path: Path) -> None:
 def test_full_disk_is_one_line(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import tosd_track.track
-    from tosd_track.cli import main
+    import tosd_track.commands.track
+    from tosd_track.commands.cli import main
 
     def full(*a: object, **k: object) -> None:
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o/x.csv"))
 
-    monkeypatch.setattr(tosd_track.track, "track", full)
+    monkeypatch.setattr(tosd_track.commands.track, "track", full)
     assert main(["track", str(tmp_path), "--box", "1,1,5,5"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"tosd-track: error: {tmp_path}/o/x.csv: No space left on device"]

@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from tests.conftest import REPO, run_cli
-from tosd_track.benchmark import BenchConfig, run_benchmark
+from tosd_track.commands.bench import BenchConfig, run_benchmark
+from tosd_track.commands.score import score_stack
 from tosd_track.datasets.vot import load_vot_sequence
 from tosd_track.datasets.vot2020_like import make_vot2020_like
 from tosd_track.errors import ConfigError, DatasetError, ResultFormatError
-from tosd_track.evaluate import score_stack
-from tosd_track.multistart_run import run_from
-from tosd_track.realtime import Realtime, RealtimeTracker, frame_interval
+from tosd_track.evaluation.multistart_run import run_from
+from tosd_track.evaluation.realtime import Realtime, RealtimeTracker, frame_interval
 
-SCHEMA = json.loads((REPO / "tosd_track/schemas/report-v3.schema.json").read_text())
+SCHEMA = json.loads((REPO / "tosd_track/report/schemas/report-v3.schema.json").read_text())
 
 
 class _Scripted:
@@ -314,7 +314,7 @@ def test_bench_longterm_stack_with_redetection(vot_root: Path, tmp_path: Path) -
     assert len(read_region_file(run)) == 200
     assert (out / "cache/redetection/ball1/redetect.png").is_file()
     # vot-toolkit 0.7.4's 5-frame redetection run is not scored, and says why
-    from tosd_track.region_list import region_binary
+    from tosd_track.regions.lists import region_binary
 
     run.write_bytes(region_binary(read_region_file(run).subset(np.arange(5))))
     run.with_name("ball1_001_confidence.value").unlink()

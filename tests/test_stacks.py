@@ -14,13 +14,13 @@ import pytest
 
 from tests.conftest import REPO, run_cli, write_otb_sequence
 from tosd_track.errors import ConfigError, ResultFormatError
-from tosd_track.experiments import STACKS, one_pass_stack, stack_for
-from tosd_track.html_report import render_html_report
-from tosd_track.report import read_report, report_table, upgrade_report
+from tosd_track.evaluation.experiments import STACKS, one_pass_stack, stack_for
+from tosd_track.report.html import render_html_report
+from tosd_track.report.tables import read_report, report_table, upgrade_report
 from tosd_track.results.otb import write_otb_result
 
 OLD = REPO / "tests/data/old_reports"  # written by tosd-track 0.1.0 before version 3
-SCHEMAS = REPO / "tosd_track/schemas"
+SCHEMAS = REPO / "tosd_track/report/schemas"
 V3 = json.loads((SCHEMAS / "report-v3.schema.json").read_text())
 
 
@@ -66,8 +66,8 @@ def test_the_redetection_parameters_are_written_once() -> None:
         p: p.read_text() for p in (REPO / "tosd_track").rglob("*.py") if p.name != "redetection.py"
     }
     made = [p for p, s in sources.items() if re.search(r"Redetection\(\s*length=", s)]
-    assert made == [REPO / "tosd_track/experiments.py"]
-    assert "initialization=5" not in sources[REPO / "tosd_track/stack_scoring.py"]
+    assert made == [REPO / "tosd_track/evaluation/experiments.py"]
+    assert "initialization=5" not in sources[REPO / "tosd_track/evaluation/stack_scoring.py"]
 
 
 def test_options_a_stack_does_not_take_are_refused() -> None:

@@ -1,4 +1,4 @@
-"""Submission archives for GOT-10k and TrackingNet (tosd_track.submission, ``tosd-track pack``),
+"""Submission archives for GOT-10k and TrackingNet (tosd_track.submission.pack, ``tosd-track pack``),
 on test sets generated in each layout: packing, checking, each malformation, the command."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 from tests.conftest import run_cli, write_images
 from tosd_track.errors import DatasetError, OutputError, SubmissionError
 from tosd_track.results.otb import write_otb_result
-from tosd_track.submission import (
+from tosd_track.submission.pack import (
     LINE_BYTES,
     MAX_FRAMES,
     PACK_MARK,

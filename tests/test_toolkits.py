@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tosd_track.commands.score import score
 from tosd_track.errors import DatasetError
-from tosd_track.evaluate import score
 from tosd_track.integrations.vot_workspace import write_workspace
 from tosd_track.metrics.ope import evaluate_ope
 
@@ -39,7 +39,7 @@ def test_official_vot_toolkit_agrees_with_our_scorer(
     data = _one_sequence(vot_root, tmp_path, "ball1")
     ws = tmp_path / "ws"
     out = subprocess.run(
-        [sys.executable, "-m", "tosd_track.cli", "vot-workspace", str(data), str(ws)],
+        [sys.executable, "-m", "tosd_track.commands.cli", "vot-workspace", str(data), str(ws)],
         capture_output=True,
         text=True,
     )
@@ -200,11 +200,11 @@ def test_official_vot_toolkit_multistart_agrees_with_our_runner_and_scorer(
     """vot-toolkit 0.7.4 runs our tracker over TraX on the VOT2020 multistart baseline (a
     VOT2020-like copy of ball1: anchors 0 and 50 forward, 100 backward; mask ground truth): its
     analysis equals our scoring of its result files, and our runner makes the same runs."""
+    from tosd_track.commands.score import score_stack
     from tosd_track.datasets.vot import load_vot_sequence
     from tosd_track.datasets.vot2020_like import make_vot2020_like
-    from tosd_track.evaluate import score_stack
-    from tosd_track.multistart_run import run_multistart
-    from tosd_track.region_list import MASK, RECTANGLE
+    from tosd_track.evaluation.multistart_run import run_multistart
+    from tosd_track.regions.lists import MASK, RECTANGLE
     from tosd_track.registry import make_tracker
     from tosd_track.results.multistart import read_multistart_runs
 
@@ -262,12 +262,12 @@ def test_official_vot_toolkit_vot2020_stack_with_mask_answers_agrees_with_our_sc
     own stack (baseline, realtime, unsupervised) runs our server, which answers the mask
     ground truth with masks; ``score vot --stack`` equals the toolkit's analysis (about 15 s)."""
     from tosd_track.datasets.vot2020_like import make_vot2020_like
-    from tosd_track.region_list import MASK
+    from tosd_track.regions.lists import MASK
     from tosd_track.results.multistart import read_multistart_runs
 
     make_vot2020_like(vot_root, tmp_path / "data", sequences=["ball1"])
     ws, out = tmp_path / "ws", tmp_path / "out"
-    cli = [sys.executable, "-m", "tosd_track.cli"]
+    cli = [sys.executable, "-m", "tosd_track.commands.cli"]
     made = subprocess.run(
         [*cli, "vot-workspace", str(tmp_path / "data"), str(ws), "--stack", "vot2020/shortterm"],
         capture_output=True,
@@ -359,14 +359,19 @@ def test_official_vot_toolkit_longterm_stack_agrees_with_our_scorer_and_runner(
     from tosd_track.datasets import Sequence
     from tosd_track.datasets.redetection import make_redetection_sequence, toolkit_cache_name
     from tosd_track.datasets.vot import load_vot_sequence
-    from tosd_track.region_list import RECTANGLE, SPECIAL, RegionList
+    from tosd_track.evaluation.runner import (
+        OnePassSchedule,
+        init_box_at,
+        prefetch_frames,
+        run_frames,
+    )
+    from tosd_track.regions.lists import RECTANGLE, SPECIAL, RegionList
     from tosd_track.registry import make_tracker
     from tosd_track.results.longterm import read_longterm_runs
-    from tosd_track.runner import OnePassSchedule, init_box_at, prefetch_frames, run_frames
 
     data = _one_sequence(vot_root, tmp_path, "ball1")
     ws, out = tmp_path / "ws", tmp_path / "out"
-    cli = [sys.executable, "-m", "tosd_track.cli"]
+    cli = [sys.executable, "-m", "tosd_track.commands.cli"]
     made = subprocess.run(
         [*cli, "vot-workspace", str(data), str(ws), "--stack", "vot2020/longterm"],
         capture_output=True,

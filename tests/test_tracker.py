@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from tosd_track import BoxError, ConfigError, FrameError, TrackerStateError
-from tosd_track.config import TrackerConfig, available_configs, load_config
 from tosd_track.descriptors import (
     color_descriptors,
     hsv_bin_index,
@@ -15,7 +14,8 @@ from tosd_track.descriptors import (
     shape_descriptors,
 )
 from tosd_track.descriptors.fusion import fuse, similarity
-from tosd_track.tracker import Tracker
+from tosd_track.tracker.config import TrackerConfig, available_configs, load_config
+from tosd_track.tracker.tosd_tracker import Tracker
 
 
 def _scene(n: int = 30, size: tuple[int, int] = (160, 120)) -> tuple[list[np.ndarray], np.ndarray]:
@@ -236,7 +236,7 @@ def test_fusion_is_weighted_cosine() -> None:
 
 
 def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
-    from tosd_track.tracking.cues import CueFusion
+    from tosd_track.tracker.cues import CueFusion
 
     d = np.ones(4) / 2
     cues = CueFusion(
@@ -260,7 +260,7 @@ def test_cue_reliability_fades_a_cue_that_prefers_distractors() -> None:
 
 
 def test_lost_flag_hysteresis() -> None:
-    from tosd_track.tracking.state import TargetState
+    from tosd_track.tracker.state import TargetState
 
     s = TargetState(lost_threshold=0.45, update_threshold=0.55)
     # tracked: lost below 0.45; once lost, found again only at 0.55 (a match to learn from)

@@ -13,7 +13,7 @@ import pytest
 from tosd_track.errors import BoxError, ConfigError
 from tosd_track.integrations.trax import mask_box, result_mask
 from tosd_track.integrations.vot_workspace import STACKS, write_workspace
-from tosd_track.tracker import TrackResult
+from tosd_track.tracker.tosd_tracker import TrackResult
 
 
 def test_mask_box_is_the_toolkits_rectangle_of_the_mask() -> None:
@@ -104,7 +104,7 @@ def test_unknown_stack_is_one_line_and_exit_2(vot_root: Path, tmp_path: Path) ->
         [
             sys.executable,
             "-m",
-            "tosd_track.cli",
+            "tosd_track.commands.cli",
             "vot-workspace",
             str(vot_root),
             str(ws),

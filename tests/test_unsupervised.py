@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tosd_track.commands.score import score_stack
 from tosd_track.datasets.vot import load_vot
 from tosd_track.datasets.vot2020_like import make_vot2020_like
-from tosd_track.evaluate import score_stack
-from tosd_track.masks import MaskRegion
 from tosd_track.metrics.unsupervised import kept_frames
-from tosd_track.region_list import RegionList, region_binary
+from tosd_track.regions.lists import RegionList, region_binary
+from tosd_track.regions.masks import MaskRegion
 
 from .conftest import shared_path
 

@@ -20,9 +20,9 @@ import cv2
 import numpy as np
 import pytest
 
-from tosd_track.annotate import VideoWriter
+from tosd_track.commands.annotate import VideoWriter
+from tosd_track.evaluation.scoring import fps_from_times, fps_got10k
 from tosd_track.metrics.ope import score_sequence
-from tosd_track.scoring import fps_from_times, fps_got10k
 
 from .conftest import write_otb_sequence
 from .deadlines import interrupt_mid_run, wait_for

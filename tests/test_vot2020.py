@@ -12,9 +12,9 @@ import pytest
 from tosd_track.datasets.vot import load_vot_sequence
 from tosd_track.datasets.vot2020_like import anchor_values, make_vot2020_like
 from tosd_track.errors import DatasetError, OutputError
-from tosd_track.masks import MaskRegion, mask_text
-from tosd_track.metrics.mask_raster import toolkit_overlaps
-from tosd_track.region_list import MASK, POLYGON, SPECIAL
+from tosd_track.regions.lists import MASK, POLYGON, SPECIAL
+from tosd_track.regions.mask_raster import toolkit_overlaps
+from tosd_track.regions.masks import MaskRegion, mask_text
 
 from .conftest import write_images
 

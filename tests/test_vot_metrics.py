@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tosd_track.datasets.vot import regions_to_polygons
 from tosd_track.metrics.vot import Trajectory, eao_curve, evaluate_vot
+from tosd_track.regions.shapes import regions_to_polygons
 from tosd_track.results.vot import find_vot_results, read_vot_result, write_vot_result
 
 # The protocol tests below use geometric overlaps (overlap="exact") so that their figures

@@ -1,7 +1,7 @@
 """tosd-track: single-object tracking with TOSD object descriptors, and an OTB/VOT toolkit.
 
 Conventions: boxes are ``(x, y, w, h)`` float pixels, 0-based, taken as the datasets give them
-(see :mod:`tosd_track.regions`); frames are H x W x 3 uint8 BGR as OpenCV reads them.
+(see :mod:`tosd_track.regions.shapes`); frames are H x W x 3 uint8 BGR as OpenCV reads them.
 
 The tracker classes (:class:`Tracker`, :class:`TrackResult`, :class:`TrackerCV`) are imported
 on first use, so that ``import tosd_track`` (and ``tosd-track --help``) does not load OpenCV,
@@ -23,8 +23,8 @@ from .errors import (
 )
 
 if TYPE_CHECKING:
-    from .opencv_api import TrackerCV
-    from .tracker import Tracker, TrackResult
+    from .integrations.opencv import TrackerCV
+    from .tracker.tosd_tracker import Tracker, TrackResult
 
 __version__ = "0.1.0"
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .config import available_configs, load_config
 from .errors import ConfigError
+from .tracker.config import available_configs, load_config
 
 __all__ = ["known_trackers", "make_tracker", "validate_tracker_name"]
 
@@ -53,7 +53,7 @@ def make_tracker(name: str) -> Any:
     """A fresh tracker for a registry name."""
     kind, arg = _split(name)
     if kind == "tosd":
-        from .tracker import Tracker
+        from .tracker.tosd_tracker import Tracker
 
         return Tracker(arg)
     from .peers.opencv import OPENCV_TRACKERS, OpenCVTracker

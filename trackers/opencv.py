@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tosd_track.errors import ConfigError
-from tosd_track.tracker import TrackResult
+from tosd_track.tracker.tosd_tracker import TrackResult
 
 __all__ = ["OPENCV_TRACKERS", "OpenCVTracker"]
 

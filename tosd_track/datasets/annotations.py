@@ -1,7 +1,7 @@
 """Pieces the dataset-folder readers share: numbered image files, box files with unknown (NaN)
 rows, per-frame flag and level files, and the frames of a numbered range.
 
-Boxes are ``x, y, w, h`` as the files give them (no pixel shift, see :mod:`tosd_track.regions`);
+Boxes are ``x, y, w, h`` as the files give them (no pixel shift, see :mod:`tosd_track.regions.shapes`);
 errors name the file and, for a malformed line, its 1-based number.
 """
 
@@ -15,8 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
+from ..files.textio import parse_number_lines
 from .sequence import IMAGE_SUFFIXES, read_image
-from .textio import parse_number_lines
 
 __all__ = [
     "frame_range",

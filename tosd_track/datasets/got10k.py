@@ -22,10 +22,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
+from ..files.textio import read_lines
 from .annotations import frame_range, image_size, numbered_images, read_box_file, read_per_frame
 from .layouts import looks_like_vot, not_a_dataset
 from .sequence import FrameList, Sequence
-from .textio import read_lines
 
 __all__ = ["load_got10k", "load_got10k_sequence"]
 

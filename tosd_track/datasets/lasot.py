@@ -20,10 +20,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
+from ..files.textio import read_lines
 from .annotations import frame_range, image_size, numbered_images, read_box_file, read_per_frame
 from .layouts import not_a_dataset
 from .sequence import FrameList, Sequence
-from .textio import read_lines
 
 __all__ = ["load_lasot", "load_lasot_sequence"]
 

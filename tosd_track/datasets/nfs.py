@@ -21,10 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
+from ..files.textio import read_lines
 from .annotations import frame_range, image_size, numbered_images
 from .layouts import not_a_dataset
 from .sequence import FrameList, Sequence
-from .textio import read_lines
 
 __all__ = ["NFS_RATES", "load_nfs", "load_nfs_sequence", "read_nfs_annotation"]
 

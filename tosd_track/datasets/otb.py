@@ -1,7 +1,7 @@
 """Reader for the OTB layout: ``<Seq>/img/0001.jpg ...`` and ``<Seq>/groundtruth_rect.txt``.
 
 Ground-truth boxes are taken as given (OTB annotated them in 1-based MATLAB pixels; pysot and
-got10k do not shift them and neither do we: see :mod:`tosd_track.regions`).
+got10k do not shift them and neither do we: see :mod:`tosd_track.regions.shapes`).
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DatasetError
+from ..files.textio import parse_number_lines
 from .sequence import IMAGE_SUFFIXES, Sequence, read_image
-from .textio import parse_number_lines
 
 __all__ = ["OTB_SPANS", "FrameSpan", "load_otb", "load_otb_sequence"]
 

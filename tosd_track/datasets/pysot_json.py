@@ -21,9 +21,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import DatasetError
-from ..regions import init_box, polygons_to_boxes_minmax
+from ..regions.shapes import init_box, polygons_to_boxes_minmax, regions_to_polygons
 from .sequence import FrameList, Sequence
-from .vot import regions_to_polygons
 
 __all__ = ["VOT_TAGS", "load_pysot_json"]
 

@@ -43,9 +43,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError, DatasetError, OutputError
-from ..masks import MaskRegion
-from ..region_list import POLYGON, RegionList
-from ..results.otb import atomic_write_bytes
+from ..files.atomic import atomic_write_bytes
+from ..regions.lists import POLYGON, RegionList
+from ..regions.masks import MaskRegion
 from .sequence import Sequence
 
 __all__ = [

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-import re
 from collections.abc import Iterator, Mapping
 from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass, field
@@ -15,13 +13,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError, FrameError
-from ..region_list import RegionList
+from ..files.names import name_key
+from ..regions.lists import RegionList
 
 __all__ = [
     "IMAGE_SUFFIXES",
     "FrameList",
     "Sequence",
-    "name_key",
     "read_image",
     "select_sequences",
 ]
@@ -74,7 +72,7 @@ class Sequence:
     Attributes:
         name: sequence name as the toolkits name it (``Jogging-1`` for OTB's second target files).
         frames: one image path per annotated frame, in order.
-        boxes: ``(N, 4)`` float64 ground-truth boxes ``x, y, w, h`` (see :mod:`tosd_track.regions`);
+        boxes: ``(N, 4)`` float64 ground-truth boxes ``x, y, w, h`` (see :mod:`tosd_track.regions.shapes`);
             NaN rows are unknown frames.
         polygons: VOT only: ``(N, 2K)`` original polygons (rectangle lines among them converted
             to 4 corners); None for a sequence annotated with rectangles only.
@@ -89,7 +87,7 @@ class Sequence:
         meta: sequence-level facts as text, not scored (LaSOT ``class`` and ``nlp``, GOT-10k
             ``meta_info.ini``, the UAV123 folder and frame range of a sub-sequence).
         toolkit_regions: VOT only: the ground truth as the VOT toolkit reads it (unknown frames,
-            rectangles, polygons and masks, :class:`~tosd_track.region_list.RegionList`).
+            rectangles, polygons and masks, :class:`~tosd_track.regions.lists.RegionList`).
     """
 
     name: str
@@ -144,13 +142,6 @@ class Sequence:
 
     def __repr__(self) -> str:
         return f"Sequence({self.name!r}, {len(self)} frames, size={self.size})"
-
-
-@functools.lru_cache(maxsize=1 << 16)  # result files are matched against every sequence
-def name_key(name: str) -> str:
-    """A sequence name as it is matched: lower case, letters and digits only (``Jogging-1``,
-    ``jogging_1`` and ``JOGGING1`` match)."""
-    return re.sub(r"[^0-9a-z]", "", name.lower())
 
 
 def select_sequences(

@@ -13,10 +13,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import DatasetError
+from ..files.textio import parse_number_lines
 from .annotations import frame_range, image_size, numbered_images, read_box_file
 from .layouts import not_a_dataset
 from .sequence import FrameList, Sequence
-from .textio import parse_number_lines
 
 __all__ = ["load_tc128", "load_tc128_sequence"]
 

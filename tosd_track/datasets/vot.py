@@ -18,36 +18,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import DatasetError
-from ..region_list import POLYGON, RECTANGLE, RegionList, parse_region_lines
-from ..regions import boxes_to_polygons, init_box, polygons_to_boxes_minmax
+from ..files.textio import parse_number_lines, read_lines
+from ..regions.lists import POLYGON, RECTANGLE, RegionList, parse_region_lines
+from ..regions.shapes import (
+    init_box,
+    polygons_to_boxes_minmax,
+    regions_to_polygons,
+)
 from .annotations import image_size
 from .sequence import IMAGE_SUFFIXES, Sequence
-from .textio import parse_number_lines, read_lines
 
-__all__ = ["load_vot", "load_vot_sequence", "regions_to_polygons"]
+__all__ = ["load_vot", "load_vot_sequence"]
 
 
 def _valid_region_count(n: int) -> bool:
     return n == 1 or n == 4 or (n >= 6 and n % 2 == 0)
-
-
-def regions_to_polygons(rows: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """Stack VOT region rows into ``(N, 2K)`` polygons; rectangles become 4 corners, unknown NaN.
-
-    Shorter polygons are padded to the common width (at least 8) by repeating their last point:
-    the area and the min-max box are unchanged, the point count is not (see
-    :func:`~tosd_track.regions.init_box`).
-    """
-    width = max([8] + [len(r) for r in rows if len(r) >= 6])
-    out = np.full((len(rows), width), np.nan)
-    for i, r in enumerate(rows):
-        if len(r) == 4:
-            out[i, :8] = boxes_to_polygons(r)[0]
-        elif len(r) >= 6:
-            out[i, : len(r)] = r
-            # pad shorter polygons by repeating their last point (area unchanged)
-            out[i, len(r) :] = np.tile(r[-2:], (width - len(r)) // 2)
-    return out
 
 
 def _frames(seq_dir: Path) -> list[Path]:

@@ -10,7 +10,7 @@ and runs each toward the longer part of the sequence.
 
 :func:`make_vot2020_like` writes, for each source sequence, ``<dst>/<seq>/`` with
 ``color/00000001.jpg ...`` as symbolic links to the source frames, ``groundtruth.txt`` with each
-polygon as the toolkit's mask of it (:func:`~tosd_track.metrics.mask_raster.polygon_mask`,
+polygon as the toolkit's mask of it (:func:`~tosd_track.regions.mask_raster.polygon_mask`,
 clipped to the image), ``anchor.value``, the source's ``*.tag``/``*.label`` files, and the
 toolkit's ``sequence`` metadata; plus ``<dst>/list.txt``. The copy is made beside ``dst`` and
 moved into place when complete, so a half-made copy is never taken for a finished one.
@@ -27,9 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import OutputError
-from ..masks import MaskRegion, mask_text
-from ..metrics.mask_raster import polygon_mask
-from ..region_list import MASK, POLYGON, RECTANGLE
+from ..regions.lists import MASK, POLYGON, RECTANGLE
+from ..regions.mask_raster import polygon_mask
+from ..regions.masks import MaskRegion, mask_text
 from .sequence import Sequence, select_sequences
 from .vot import load_vot
 

@@ -19,7 +19,7 @@ from .keypoints import detect_salient_points
 from .shape import shape_descriptors
 
 if TYPE_CHECKING:  # the config imports this module's registry lazily: no cycle at run time
-    from ..config import TrackerConfig
+    from ..tracker.config import TrackerConfig
 
 __all__ = ["CUES", "Cue", "CueInput", "cue_weights", "fuse", "register_cue", "similarity"]
 

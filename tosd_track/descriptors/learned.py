@@ -28,7 +28,7 @@ __all__ = ["WEIGHTS", "LearnedTOSD", "TOSDNet", "n_parameters", "prepare_inputs"
 if TYPE_CHECKING:
     import numpy as np
 
-    from ..config import TrackerConfig
+    from ..tracker.config import TrackerConfig
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights" / "tosd_descriptor.pt"
 

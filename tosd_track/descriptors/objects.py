@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import TrackerConfig
+from ..tracker.config import TrackerConfig
 from .fusion import CUES, CueInput, cue_weights, fuse
 
 __all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]

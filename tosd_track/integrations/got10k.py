@@ -17,9 +17,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..config import TrackerConfig
 from ..errors import ConfigError
-from ..tracker import Tracker
+from ..tracker.config import TrackerConfig
+from ..tracker.tosd_tracker import Tracker
 
 try:
     from got10k.trackers import Tracker as _Got10kTracker

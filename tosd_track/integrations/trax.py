@@ -34,11 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from ..config import TrackerConfig
 from ..datasets.sequence import read_image
 from ..errors import BoxError, ConfigError, FrameError, TosdError
-from ..tracker import Tracker, TrackResult
-from ..tracking.geometry import Box
+from ..tracker.config import TrackerConfig
+from ..tracker.geometry import Box
+from ..tracker.tosd_tracker import Tracker, TrackResult
 
 __all__ = ["DEFAULT_TIMEOUT", "TraxError", "main", "mask_box", "result_mask", "serve"]
 

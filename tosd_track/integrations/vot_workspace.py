@@ -28,11 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import load_config
 from ..datasets import load_vot
 from ..datasets.sequence import Sequence
 from ..errors import ConfigError, DatasetError
-from ..experiments import DEFAULT_STACK, VOT_STACKS
+from ..evaluation.experiments import DEFAULT_STACK, VOT_STACKS
+from ..tracker.config import load_config
 
 __all__ = ["DEFAULT_STACK", "MARKER", "STACK", "STACKS", "write_workspace"]
 

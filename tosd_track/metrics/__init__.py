@@ -1,8 +1,13 @@
 """Scorers: pure functions over arrays of boxes, polygons and per-frame codes."""
 
+from ..regions.overlap import (
+    box_iou,
+    center_error,
+    normalized_center_error,
+    region_overlap,
+)
+from ..regions.raster import PysotRaster, RasterRules, VOTRaster, raster_overlap
 from .ope import OPEScore, evaluate_ope, score_sequence
-from .overlap import box_iou, center_error, normalized_center_error, region_overlap
-from .raster import PysotRaster, RasterRules, VOTRaster, raster_overlap
 from .vot import (
     PysotConvention,
     ScoringConvention,

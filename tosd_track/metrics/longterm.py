@@ -10,7 +10,7 @@ to ``vot2022/longterm`` stacks, one repetition, ``resolution = 100``, ``beta = 1
   ``+inf`` first and ``-inf`` last;
 * per sequence and threshold ``t``: the frames with confidence ``>= t`` (a frame with no
   confidence counts as 0, NaN never); precision is their mean overlap with the ground truth
-  (:func:`~tosd_track.metrics.mask_raster.toolkit_overlaps`, bounded by the image: 1 where both
+  (:func:`~tosd_track.regions.mask_raster.toolkit_overlaps`, bounded by the image: 1 where both
   the ground truth and the report are empty, so a frame where the target is absent and the
   tracker reports nothing counts as a perfect one), 1 if there is none; recall is their summed
   overlap over the number of frames whose ground truth is not a special code (target visible);
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..region_list import SPECIAL, RegionList
-from .mask_raster import toolkit_overlaps
+from ..regions.lists import SPECIAL, RegionList
+from ..regions.mask_raster import toolkit_overlaps
 
 __all__ = [
     "LongtermScore",

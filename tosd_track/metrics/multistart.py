@@ -21,7 +21,7 @@ trajectory whose first entry is the initialisation (a special region, overlap 0)
   curve from ``low`` to ``high`` (VOT2020: 115 and 755; the curve has ``high`` points, so the
   last one averaged is ``high - 1``).
 
-Overlaps are the toolkit's (:func:`~tosd_track.metrics.mask_raster.toolkit_overlaps`), bounded
+Overlaps are the toolkit's (:func:`~tosd_track.regions.mask_raster.toolkit_overlaps`), bounded
 by the image.
 """
 
@@ -34,8 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DatasetError, ResultFormatError
-from ..region_list import RegionList
-from .mask_raster import region_is_empty, toolkit_overlaps
+from ..regions.lists import RegionList
+from ..regions.mask_raster import region_is_empty, toolkit_overlaps
 
 __all__ = [
     "VOT2020_EAO_INTERVAL",

@@ -2,7 +2,7 @@
 
 As vot-toolkit 0.7.4 (``vot.analysis.accuracy``: ``gather_overlaps``, ``SequenceAccuracy``,
 ``AverageAccuracy``) computes it: the overlaps of a run with the ground truth (the toolkit's,
-:func:`~tosd_track.metrics.mask_raster.toolkit_overlaps`, bounded by the image) leave out, frame
+:func:`~tosd_track.regions.mask_raster.toolkit_overlaps`, bounded by the image) leave out, frame
 by frame and in this order of tests, a frame whose ground truth is unknown (code 0); a frame the
 tracker reported unknown (code 0); the ``burnin`` frames from an initialisation (code 1) on; a
 failure (code 2). A sequence's accuracy is the mean over its runs of each run's mean kept
@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ..region_list import SPECIAL, RegionList
-from .mask_raster import toolkit_overlaps
+from ..regions.lists import SPECIAL, RegionList
+from ..regions.mask_raster import toolkit_overlaps
 
 __all__ = ["average_accuracy", "kept_frames", "sequence_accuracy"]
 

@@ -42,9 +42,9 @@ from typing import ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..datasets.vot import regions_to_polygons
-from .overlap import region_overlap
-from .raster import raster_overlap
+from ..regions.overlap import region_overlap
+from ..regions.raster import raster_overlap
+from ..regions.shapes import regions_to_polygons
 
 __all__ = [
     "CONVENTIONS",

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ResultFormatError
-from ..region_list import RegionList
+from ..regions.lists import RegionList
 from .multistart import read_region_file
 from .otb import find_result_folder
 

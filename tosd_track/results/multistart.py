@@ -6,7 +6,7 @@ One trajectory per anchor: ``<Tracker>/<experiment>/<seq>/<seq>_<anchor>`` with 
 when both exist the toolkit reads the ``.txt``, and so do we. Each holds the run's frames in the
 order the tracker saw them (backward runs from the anchor down to frame 0), the first entry the
 initialisation code ``1``; regions may be rectangles, polygons or masks
-(:mod:`tosd_track.region_list`). An unsupervised experiment's runs are ``<seq>_<rep:03d>``
+(:mod:`tosd_track.regions.lists`). An unsupervised experiment's runs are ``<seq>_<rep:03d>``
 (``bag_001``), one per repetition.
 """
 
@@ -15,10 +15,16 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
-from ..datasets.textio import read_lines
 from ..errors import ResultFormatError
-from ..region_list import RegionList, parse_region_lines, read_region_binary, region_binary
-from .otb import atomic_write_bytes, find_result_folder
+from ..files.atomic import atomic_write_bytes
+from ..files.textio import read_lines
+from ..regions.lists import (
+    RegionList,
+    parse_region_lines,
+    read_region_binary,
+    region_binary,
+)
+from .otb import find_result_folder
 
 __all__ = [
     "multistart_run_name",

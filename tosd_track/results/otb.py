@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,9 +22,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..datasets.sequence import name_key
-from ..datasets.textio import parse_number_table, read_lines
 from ..errors import ResultFormatError
+from ..files.atomic import atomic_write_text
+from ..files.names import name_key
+from ..files.textio import parse_number_table, read_lines
 
 __all__ = [
     "PYTRACKING_PREFIXES",
@@ -208,28 +208,6 @@ def read_times(path: str | Path, column: int | None = None) -> NDArray[np.float6
                 f"{path}:{lineno}: expected a time in seconds, got {text!r}"
             ) from None
     return np.array(values, dtype=np.float64)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (a reader never sees a partial file)."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: a temporary file in its folder (made if missing),
-    renamed when whole."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def write_otb_result(

@@ -14,10 +14,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..datasets.textio import parse_number_lines
 from ..errors import ResultFormatError
+from ..files.atomic import atomic_write_text
+from ..files.textio import parse_number_lines
 from ..metrics.vot import REGION, Trajectory
-from .otb import atomic_write_text, find_result_folder
+from .otb import find_result_folder
 
 __all__ = [
     "find_vot_results",
