@@ -18,8 +18,8 @@ from .color import color_descriptors
 from .keypoints import detect_salient_points
 from .shape import shape_descriptors
 
-if TYPE_CHECKING:  # the config imports this module's registry lazily: no cycle at run time
-    from ..tracker.config import TrackerConfig
+if TYPE_CHECKING:
+    from .settings import DescriptorConfig
 
 __all__ = ["CUES", "Cue", "CueInput", "cue_weights", "fuse", "register_cue", "similarity"]
 
@@ -34,7 +34,7 @@ class CueInput:
     bin_index: NDArray[np.intp]
     masks: NDArray[np.bool_]
     attention: NDArray[np.float64]
-    config: TrackerConfig
+    config: DescriptorConfig
     grey_image: bool
 
 
@@ -46,7 +46,7 @@ class Cue:
 
     name: str
     describe: Callable[[CueInput], NDArray[np.float64]]
-    weight: Callable[[TrackerConfig], float]
+    weight: Callable[[DescriptorConfig], float]
 
 
 def _shape(x: CueInput) -> NDArray[np.float64]:
@@ -81,7 +81,7 @@ def register_cue(cue: Cue) -> None:
     CUES[cue.name] = cue
 
 
-def cue_weights(config: TrackerConfig) -> NDArray[np.float64]:
+def cue_weights(config: DescriptorConfig) -> NDArray[np.float64]:
     """The weights ``(C,)`` of the configuration's cues, in its order."""
     return np.array([CUES[name].weight(config) for name in config.cues], dtype=np.float64)
 

@@ -28,7 +28,7 @@ __all__ = ["WEIGHTS", "LearnedTOSD", "TOSDNet", "n_parameters", "prepare_inputs"
 if TYPE_CHECKING:
     import numpy as np
 
-    from ..tracker.config import TrackerConfig
+    from .settings import DescriptorConfig
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights" / "tosd_descriptor.pt"
 
@@ -195,7 +195,7 @@ def prepare_inputs(
     image: np.ndarray,
     masks: np.ndarray,
     windows: np.ndarray,
-    cfg: TrackerConfig,
+    cfg: DescriptorConfig,
     grey_image: bool = False,
     points: list[np.ndarray] | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:

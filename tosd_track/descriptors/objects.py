@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..tracker.config import TrackerConfig
 from .fusion import CUES, CueInput, cue_weights, fuse
+from .settings import DescriptorConfig
 
 __all__ = ["ObjectDescriptors", "describe_masks", "window_attention"]
 
@@ -53,7 +53,7 @@ def describe_masks(
     bin_index: NDArray[np.intp],
     masks: NDArray[np.bool_],
     windows: NDArray[np.float64],
-    cfg: TrackerConfig,
+    cfg: DescriptorConfig,
     grey_image: bool = False,
 ) -> ObjectDescriptors:
     """Descriptors of objects given as masks ``(K, H, W)`` over one image.
