@@ -44,7 +44,7 @@ from .realtime import Realtime
 from .runner import SingleTracker
 
 if TYPE_CHECKING:
-    from ..report.plots import Figure
+    pass
 
 __all__ = [
     "DEFAULT_STACK",
@@ -109,22 +109,6 @@ class _Toolkit:
         from .stack_scoring import score_toolkit_experiment
 
         return score_toolkit_experiment(self, Path(results_dir), list(sequences), trackers)
-
-    def figures(self, view: Mapping[str, Any]) -> list[tuple[str, str, Figure]]:
-        from ..report.plots import ar_figure, eao_figure, f_figure, pr_figure
-
-        if not view["trackers"]:
-            return []
-        first = next(iter(view["trackers"].values()))
-        if "eao_curve" in first:
-            return [
-                ("eao", f"EAO curve ({self.name})", eao_figure(view, f"EAO curve ({self.name})")),
-                ("ar", f"A-R plot ({self.name})", ar_figure(view, f"A-R plot ({self.name})")),
-            ]
-        if "pr_curve" in first:
-            t1, t2 = f"Precision-recall ({self.name})", f"F-score ({self.name})"
-            return [("pr", t1, pr_figure(view, t1)), ("f", t2, f_figure(view, t2))]
-        return []
 
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         return None

@@ -51,7 +51,7 @@ from .scoring import (
 )
 
 if typing.TYPE_CHECKING:
-    from ..report.plots import Figure
+    pass
 
 __all__ = [
     "KINDS",
@@ -233,7 +233,7 @@ class EvalProtocol(ABC):
         ``failed`` (tracker -> sequence -> why) names the runs that failed in ``bench``;
         ``compare``: a folder of published results added as rows, every row then restricted to
         the sequences all rows have."""
-        from ..report.tables import tracker_entries
+        from .entries import tracker_entries
 
         results_dir = Path(results_dir)
         with warnings.catch_warnings():
@@ -286,13 +286,9 @@ class EvalProtocol(ABC):
         )
         return scored, dirs
 
-    #: the stems of :meth:`figures` written as PNG files beside the report (None: all)
+    #: the stems of its plots (:func:`tosd_track.report.plots.experiment_figures`) written as
+    #: PNG files beside the report (None: all)
     plot_files: ClassVar[tuple[str, ...] | None] = None
-
-    @abstractmethod
-    def figures(self, view: Mapping[str, Any]) -> list[tuple[str, str, Figure]]:
-        """The plots of its figures (``view``: ``{"trackers": {NAME: figures}}``) as (file
-        stem, title, figure of :mod:`tosd_track.report.plots`)."""
 
     @abstractmethod
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
@@ -375,11 +371,6 @@ class OnePass(EvalProtocol):
 
     plot_files: ClassVar[tuple[str, ...] | None] = ("success", "precision")
 
-    def figures(self, view: Mapping[str, Any]) -> list[tuple[str, str, Figure]]:
-        from ..report.plots import OPE_PLOTS, ope_figure
-
-        return [(w, w, ope_figure(view, w)) for w in OPE_PLOTS]
-
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         """The tracker's boxes ``(N, 4)`` ``x, y, w, h`` on ``seq`` (None: no result file);
         an unreadable file is a :class:`~tosd_track.errors.ResultFormatError`."""
@@ -445,11 +436,6 @@ class Supervised(EvalProtocol):
         trackers: Mapping[str, str] | None = None,
     ) -> ScoredSet:
         return score_vot_results(results_dir, sequences, self.convention, self.interval, trackers)
-
-    def figures(self, view: Mapping[str, Any]) -> list[tuple[str, str, Figure]]:
-        from ..report.plots import eao_figure
-
-        return [("eao", "EAO curve", eao_figure(view))]
 
     def boxes(self, tracker_dir: Path, seq: Sequence) -> Any:
         """The first run's boxes ``(N, 4)`` on ``seq`` (polygons as their min-max boxes, NaN on

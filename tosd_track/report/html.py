@@ -113,7 +113,7 @@ def _plots(report: Mapping[str, Any], stack: Stack) -> list[dict[str, str]]:
         if view["trackers"]:
             out += [
                 {"alt": alt, "src": _data_uri("image/svg+xml", plots.figure_svg(f))}
-                for _, alt, f in exp.figures(view)
+                for _, alt, f in plots.experiment_figures(exp, view)
             ]
     return out
 

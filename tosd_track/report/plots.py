@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -25,6 +25,7 @@ __all__ = [
     "ar_figure",
     "attribute_figure",
     "eao_figure",
+    "experiment_figures",
     "f_figure",
     "figure_svg",
     "ope_figure",
@@ -209,3 +210,36 @@ def f_figure(report: Mapping[str, Any], title: str = "F-score") -> Figure:
 def figure_svg(fig: Figure) -> bytes:
     """The figure as a standalone SVG document (text kept as text)."""
     return charts.figure_svg(fig)
+
+
+class _Experiment(Protocol):
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def type(self) -> str: ...
+
+
+def experiment_figures(
+    experiment: _Experiment, view: Mapping[str, Any]
+) -> list[tuple[str, str, Figure]]:
+    """The plots of one experiment of a report as (file stem, title, figure), chosen by the
+    experiment's type and the figures it has (``view``: ``{"trackers": {NAME: figures}}``, as
+    :func:`~tosd_track.report.tables.experiment_view` gives it): one-pass success, precision
+    and normalized precision; the supervised EAO curve; a multistart experiment's EAO curve and
+    A-R plot; a long-term one's precision-recall and F curves."""
+    if not view["trackers"]:
+        return []
+    if experiment.type == "onepass":
+        return [(w, w, ope_figure(view, w)) for w in OPE_PLOTS]
+    if experiment.type == "supervised":
+        return [("eao", "EAO curve", eao_figure(view))]
+    first = next(iter(view["trackers"].values()))
+    name = experiment.name
+    if "eao_curve" in first:
+        t1, t2 = f"EAO curve ({name})", f"A-R plot ({name})"
+        return [("eao", t1, eao_figure(view, t1)), ("ar", t2, ar_figure(view, t2))]
+    if "pr_curve" in first:
+        t1, t2 = f"Precision-recall ({name})", f"F-score ({name})"
+        return [("pr", t1, pr_figure(view, t1)), ("f", t2, f_figure(view, t2))]
+    return []

@@ -38,7 +38,6 @@ import json
 import math
 import os
 import shutil
-import statistics
 import sys
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -50,11 +49,8 @@ from typing import TYPE_CHECKING, Any
 from .. import __version__
 from ..datasets import Sequence
 from ..errors import ResultFormatError
-from ..evaluation.scoring import ScoredSet
 from ..files.atomic import atomic_write_text
 from ..metrics.measures import ANALYSES, Measure
-from ..metrics.ope import OPEScore
-from ..metrics.vot import SequenceVOTScore, VOTScore
 
 if TYPE_CHECKING:
     from ..evaluation.experiments import Stack
@@ -72,7 +68,6 @@ __all__ = [
     "read_report",
     "replaced_together",
     "report_table",
-    "tracker_entries",
     "upgrade_report",
     "write_report",
 ]
@@ -81,92 +76,6 @@ REPORT_SCHEMA = "tosd-track-report"
 REPORT_VERSION = 3
 #: version 2's schema name (the VOT2020+ stacks' reports before version 3)
 OLD_STACK_SCHEMA = "tosd-track-stack-report"
-
-
-def _num(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
-def _ope_figures(s: OPEScore, fps: float | None) -> dict[str, Any]:
-    return {
-        "sr": s.sr,
-        "pr": s.pr,
-        "norm_pr": s.norm_pr,
-        "sr50": s.sr50,
-        "fps": _num(fps),
-        "success_curve": [float(v) for v in s.success_curve],
-        "precision_curve": [float(v) for v in s.precision_curve],
-        "norm_precision_curve": [float(v) for v in s.norm_precision_curve],
-        "n_frames": s.n_frames,
-    }
-
-
-def _vot_seq_figures(s: SequenceVOTScore, fps: float | None, convention: str) -> dict[str, Any]:
-    return {
-        "eao": _num(s.eao),
-        "accuracy": s.accuracy,
-        "robustness": _num(s.robustness),
-        "failures": s.failures,
-        "fps": _num(fps),
-        "convention": convention,
-        "n_frames": s.n_frames,
-    }
-
-
-def _overall_fps(per_seq: Mapping[str, float]) -> float | None:
-    # the mean of the per-sequence speeds (frames / tracking seconds) over those that have one
-    return float(statistics.fmean(per_seq.values())) if per_seq else None
-
-
-def tracker_entries(
-    scored: ScoredSet, failed: Mapping[str, Mapping[str, str]]
-) -> dict[str, dict[str, Any]]:
-    """Each scored tracker's figures of a one-pass or supervised
-    :class:`~tosd_track.evaluation.scoring.ScoredSet`; ``failed`` (tracker -> sequence -> why) names the
-    runs that failed in ``bench``, which are not ``missing``."""
-    trackers: dict[str, Any] = {}
-    for name, score in scored.scores.items():
-        fps = scored.fps.get(name, {})
-        if isinstance(score, OPEScore):
-            entry = _ope_figures(score, _overall_fps(fps))
-            entry["sequences"] = {
-                q: _ope_figures(s, fps.get(q)) for q, s in score.sequences.items()
-            }
-            entry["attributes"] = {a: _ope_figures(s, None) for a, s in score.attributes.items()}
-        else:
-            assert isinstance(score, VOTScore)
-            entry = {
-                "eao": _num(score.eao),
-                "accuracy": score.accuracy,
-                "robustness": _num(score.robustness),
-                "failures": score.failures,
-                "failures_per_sequence": score.failures_per_sequence,
-                "eao_curve": [_num(float(v)) for v in score.eao_curve],
-                "fps": _num(_overall_fps(fps)),
-                "convention": score.convention,
-                "interval": list(score.interval),
-                "n_frames": score.n_frames,
-            }
-            entry["sequences"] = {
-                q: _vot_seq_figures(s, fps.get(q), score.convention)
-                for q, s in score.sequences.items()
-            }
-            if score.tags:
-                entry["tags"] = {
-                    g: {
-                        "accuracy": _num(s.accuracy),
-                        "robustness": _num(s.robustness),
-                        "failures": s.failures,
-                        "n_frames": s.n_frames,
-                    }
-                    for g, s in score.tags.items()
-                }
-        entry["sequences_scored"] = len(entry["sequences"])
-        gone = failed.get(name, {})
-        entry["missing"] = [q for q in scored.missing.get(name, []) if q not in gone]
-        entry["not_scored"] = scored.skipped.get(name, {})
-        trackers[name] = entry
-    return trackers
 
 
 def build_report(
@@ -475,6 +384,7 @@ def write_report(
     when given the ``sequences`` and ``results`` (tracker name -> its result folder)."""
     from .charts import figure_png
     from .html import write_html_report
+    from .plots import experiment_figures
 
     out = Path(out_dir)
     with replaced_together(out) as tmp:  # the report's files, all or none
@@ -489,7 +399,7 @@ def write_report(
                 view = experiment_view(report, exp.name)
                 if not view["trackers"]:
                     continue
-                for stem, _, fig in exp.figures(view):
+                for stem, _, fig in experiment_figures(exp, view):
                     if exp.plot_files is None or stem in exp.plot_files:
                         name = f"{exp.task_label}-{stem}" if exp.task_label else stem
                         paths.append(figure_png(fig, tmp / f"{name}.png"))
