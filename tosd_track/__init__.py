@@ -21,12 +21,12 @@ from .errors import (
     TosdError,
     TrackerStateError,
 )
+from .version import __version__
 
 if TYPE_CHECKING:
     from .integrations.opencv import TrackerCV
     from .tracker.tosd_tracker import Tracker, TrackResult
 
-__version__ = "0.1.0"
 
 __all__ = [
     "BoxError",

@@ -10,8 +10,8 @@ import warnings
 from collections.abc import Sequence
 from typing import TypeAlias
 
-from .. import __version__
 from ..errors import ConfigError, TosdError
+from ..version import __version__
 
 __all__ = ["main"]
 

@@ -330,8 +330,8 @@ def render_html_report(
     read through the first experiment's ``boxes``."""
     from jinja2 import Environment, PackageLoader, StrictUndefined
 
-    from .. import __version__
     from ..evaluation.experiments import stack_for
+    from ..version import __version__
     from .plots import tracker_colors
     from .tables import experiment_view
 

@@ -46,11 +46,11 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .. import __version__
 from ..datasets import Sequence
 from ..errors import ResultFormatError
 from ..files.atomic import atomic_write_text
 from ..metrics.measures import ANALYSES, Measure
+from ..version import __version__
 
 if TYPE_CHECKING:
     from ..evaluation.experiments import Stack
