@@ -26,7 +26,7 @@ length-weighted mean number of failures per sequence, is ``failures_per_sequence
 Overlaps are counted in pixels as each toolkit rasterises regions (:mod:`.raster`), so the
 figures are the toolkits' own; ``overlap="exact"`` uses geometric areas instead.
 
-Each convention is one :class:`ScoringConvention` (:class:`VOTConvention`,
+Each convention is one :class:`~.vot_conventions.ScoringConvention` (:class:`VOTConvention`,
 :class:`PysotConvention`), chosen once from its name; :func:`evaluate_vot` is the same loop for
 both.
 """
@@ -34,17 +34,33 @@ both.
 from __future__ import annotations
 
 import warnings
-from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..regions.overlap import region_overlap
-from ..regions.raster import raster_overlap
-from ..regions.shapes import regions_to_polygons
+from .trajectory import (
+    FAILURE,
+    INIT,
+    REGION,
+    UNKNOWN,
+    VOT2018_INTERVAL,
+    Convention,
+    Overlap,
+    Trajectory,
+)
+from .vot_conventions import (
+    CONVENTIONS,
+    Fragments,
+    PysotConvention,
+    ScoringConvention,
+    SequenceParts,
+    VOTConvention,
+    burnin_mask,
+    pairwise_overlaps,
+    scoring_convention,
+)
 
 __all__ = [
     "CONVENTIONS",
@@ -68,58 +84,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-Convention = Literal["vot", "pysot"]
-Overlap = Literal["raster", "exact"]
-
-REGION = -1
-UNKNOWN = 0
-INIT = 1
-FAILURE = 2
-
-VOT2018_INTERVAL = (100, 356)
-
-
-@dataclass(frozen=True, eq=False)
-class Trajectory:
-    """One supervised run on one sequence.
-
-    Attributes:
-        codes: ``(N,)`` int8: ``REGION`` (-1) where the frame has a region, else 0, 1 or 2.
-        regions: ``(N, D)`` float64 regions (``D = 4``: boxes ``x, y, w, h``; ``D >= 6``:
-            polygons), NaN on special frames.
-    """
-
-    codes: NDArray[np.int8]
-    regions: FloatArray
-
-    def __post_init__(self) -> None:
-        if len(self.codes) != len(self.regions):
-            raise ValueError(f"{len(self.codes)} codes for {len(self.regions)} regions")
-
-    def __len__(self) -> int:
-        return len(self.codes)
-
-    @classmethod
-    def from_rows(cls, rows: Sequence[ArrayLike]) -> Trajectory:
-        """From per-frame rows: a 1-value row is a code, longer rows are regions."""
-        arrs = [np.atleast_1d(np.asarray(r, dtype=np.float64)) for r in rows]
-        codes = np.array([int(a[0]) if len(a) == 1 else REGION for a in arrs], dtype=np.int8)
-        if all(len(a) in (1, 4) for a in arrs):
-            regions = np.full((len(arrs), 4), np.nan)
-            for i, a in enumerate(arrs):
-                if len(a) == 4:
-                    regions[i] = a
-        else:
-            regions = regions_to_polygons([a if len(a) > 1 else np.array([np.nan]) for a in arrs])
-        return cls(codes, regions)
-
-    @property
-    def failures(self) -> NDArray[np.intp]:
-        return np.flatnonzero(self.codes == FAILURE)
-
-    @property
-    def inits(self) -> NDArray[np.intp]:
-        return np.flatnonzero(self.codes == INIT)
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,265 +141,6 @@ class VOTScore:
         return 100.0 * self.failures / self.n_frames if self.n_frames else float("nan")
 
 
-@dataclass(eq=False)
-class Fragments:
-    """EAO fragments: overlaps from an initialization on, whether each ended in a failure (it
-    then counts 0 past its end), and its weight in the curve."""
-
-    overlaps: list[FloatArray] = field(default_factory=list)
-    failed: list[bool] = field(default_factory=list)
-    weights: list[float] = field(default_factory=list)
-
-    def extend(self, other: Fragments) -> None:
-        self.overlaps += other.overlaps
-        self.failed += other.failed
-        self.weights += other.weights
-
-
-@dataclass(frozen=True, eq=False)
-class SequenceParts:
-    """What a convention makes of one sequence's runs.
-
-    Attributes:
-        accuracy: the sequence's accuracy.
-        n_frames: the frames it counts for.
-        fragments: its EAO fragments.
-        frame_overlaps: per-frame overlaps the dataset's accuracy pools (pysot; else empty).
-    """
-
-    accuracy: float
-    n_frames: int
-    fragments: Fragments
-    frame_overlaps: FloatArray
-
-
-def _burnin_mask(codes: NDArray[np.int8], burnin: int) -> NDArray[np.bool_]:
-    """True on the ``burnin`` frames starting at each initialization."""
-    n = len(codes)
-    mark = np.zeros(n + 1, dtype=np.int64)
-    inits = np.flatnonzero(codes == INIT)
-    np.add.at(mark, inits, 1)
-    np.add.at(mark, np.minimum(inits + burnin, n), -1)
-    return np.cumsum(mark)[:n] > 0
-
-
-def _truncated(traj: Trajectory, n: int) -> Trajectory:
-    return Trajectory(traj.codes[:n], traj.regions[:n])
-
-
-def _overlaps(
-    regions: FloatArray,
-    gt: FloatArray,
-    bounds: ArrayLike,
-    convention: Convention,
-    overlap: Overlap,
-) -> FloatArray:
-    """Per-frame overlaps (NaN on special frames and unknown ground truth)."""
-    if overlap == "exact":
-        return region_overlap(regions, gt, bounds)
-    return raster_overlap(regions, gt, bounds, convention)
-
-
-def _reaches(regions: FloatArray, limit: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Frames whose region extends past ``limit`` = ``(w - 1, h - 1)`` per row."""
-    if regions.shape[1] == 4:
-        xs, ys = regions[:, [0, 2]].sum(axis=1), regions[:, [1, 3]].sum(axis=1)
-    else:
-        xs, ys = regions[:, 0::2].max(axis=1), regions[:, 1::2].max(axis=1)
-    with np.errstate(invalid="ignore"):
-        return (np.ceil(xs) > limit[:, 0]) | (np.ceil(ys) > limit[:, 1])
-
-
-class ScoringConvention(ABC):
-    """What one toolkit does its own way; :func:`evaluate_vot` runs the rest."""
-
-    name: ClassVar[Convention]
-
-    def mismatch(self, runs: Sequence[Trajectory], gt_len: int) -> str | None:
-        """Why a sequence whose runs and ground truth differ in length is not scored, or None."""
-        return None
-
-    def eao_overlaps(
-        self,
-        regions: FloatArray,
-        gts: FloatArray,
-        sizes: FloatArray,
-        overlaps: FloatArray,
-        overlap: Overlap,
-    ) -> FloatArray:
-        """The overlaps EAO uses, from ``overlaps`` (bounded by the image ``(w, h)``)."""
-        return overlaps
-
-    @abstractmethod
-    def sequence(
-        self,
-        runs: Sequence[Trajectory],
-        gt_len: int,
-        overlaps: Sequence[FloatArray],
-        eao_overlaps: Sequence[FloatArray],
-        burnin: int,
-        skipping: int,
-    ) -> SequenceParts:
-        """A sequence's accuracy and EAO fragments from its runs' per-frame overlaps."""
-
-    @abstractmethod
-    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
-        """The dataset's accuracy from its sequences'."""
-
-    @abstractmethod
-    def start_curve(self, curve: FloatArray) -> None:
-        """Set the EAO curve's first point, in place."""
-
-    @abstractmethod
-    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
-        """The part of the EAO curve averaged into the EAO score."""
-
-
-class VOTConvention(ScoringConvention):
-    """The official VOT toolkit (0.7.4; ``vot.analysis.supervised``)."""
-
-    name = "vot"
-
-    def mismatch(self, runs: Sequence[Trajectory], gt_len: int) -> str | None:
-        bad = [len(t) for t in runs if len(t) != gt_len]
-        return f"{bad[0]} result lines for {gt_len} ground-truth frames" if bad else None
-
-    def sequence(
-        self,
-        runs: Sequence[Trajectory],
-        gt_len: int,
-        overlaps: Sequence[FloatArray],
-        eao_overlaps: Sequence[FloatArray],
-        burnin: int,
-        skipping: int,
-    ) -> SequenceParts:
-        accs: list[float] = []
-        frags = Fragments()
-        for traj, ov in zip(runs, overlaps, strict=True):
-            t = _truncated(traj, gt_len)
-            keep = (t.codes == REGION) & ~_burnin_mask(t.codes, burnin) & np.isfinite(ov)
-            accs.append(float(ov[keep].mean()) if keep.any() else 0.0)
-            frags.extend(self.fragments(t, ov))
-        return SequenceParts(float(np.mean(accs)), gt_len, frags, np.zeros(0))
-
-    @staticmethod
-    def fragments(traj: Trajectory, overlaps: FloatArray) -> Fragments:
-        """``[init, failure)`` for each initialization, the last one to the end."""
-        ov = np.nan_to_num(overlaps, nan=0.0)  # the toolkit's overlap of a special region is 0
-        fails, inits = traj.failures, traj.inits
-        if len(fails) == 0:
-            return Fragments([ov], [False], [1.0])
-        frags = [ov[inits[i] : fails[i]] for i in range(min(len(fails), len(inits)))]
-        failed = [True] * len(frags)
-        if len(inits) > len(fails):
-            frags.append(ov[inits[-1] :])
-            failed.append(False)
-        return Fragments(frags, failed, [1.0] * len(frags))
-
-    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
-        """The sequences' accuracies weighted by their lengths."""
-        lengths = np.array([s.n_frames for s in parts], dtype=np.float64)
-        accs = np.array([s.accuracy for s in parts])
-        return float((accs * lengths).sum() / lengths.sum())
-
-    def start_curve(self, curve: FloatArray) -> None:
-        """Left as computed: the initialization frames' overlap, 0 (a special region)."""
-
-    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
-        low, high = interval
-        return curve[low : high + 1]
-
-
-class PysotConvention(ScoringConvention):
-    """The pysot toolkit."""
-
-    name = "pysot"
-
-    def eao_overlaps(
-        self,
-        regions: FloatArray,
-        gts: FloatArray,
-        sizes: FloatArray,
-        overlaps: FloatArray,
-        overlap: Overlap,
-    ) -> FloatArray:
-        """Bounded by ``(w - 1, h - 1)``: only the frames whose regions reach past it change."""
-        out = overlaps.copy()
-        reach = _reaches(regions, sizes - 1) | _reaches(gts, sizes - 1)
-        if reach.any():
-            out[reach] = _overlaps(regions[reach], gts[reach], sizes[reach] - 1, self.name, overlap)
-        return out
-
-    def sequence(
-        self,
-        runs: Sequence[Trajectory],
-        gt_len: int,
-        overlaps: Sequence[FloatArray],
-        eao_overlaps: Sequence[FloatArray],
-        burnin: int,
-        skipping: int,
-    ) -> SequenceParts:
-        seq_ov: list[FloatArray] = []
-        frags = Fragments()
-        for traj, ov, ov_eao in zip(runs, overlaps, eao_overlaps, strict=True):
-            ov_acc = ov.copy()
-            ov_acc[_burnin_mask(_truncated(traj, gt_len).codes, burnin)] = np.nan
-            seq_ov.append(ov_acc)
-            # failures beyond the ground truth still count (pysot reads every line)
-            f = self.fragments(traj, ov_eao, gt_len, skipping)
-            frags.extend(Fragments(f.overlaps, f.failed, [x / len(runs) for x in f.weights]))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            mean_ov = np.nanmean(np.stack(seq_ov), axis=0)
-            acc = float(np.nanmean(mean_ov)) if np.isfinite(mean_ov).any() else 0.0
-        return SequenceParts(acc, len(mean_ov), frags, mean_ov)
-
-    @staticmethod
-    def fragments(traj: Trajectory, overlaps: FloatArray, gt_len: int, skipping: int) -> Fragments:
-        """``[start, failure + skipping]``, each start ``skipping`` frames after a failure."""
-        n = len(overlaps)
-        fails = traj.failures
-        if len(fails) == 0:
-            return Fragments([overlaps], [False], [1.0])
-        points = [0] + [int(f) + skipping for f in fails if f + skipping <= n]
-        out = Fragments()
-        for i, p in enumerate(points):
-            if i != len(points) - 1:
-                nxt = points[i + 1]
-                out.overlaps.append(overlaps[p : nxt + 1])
-                out.failed.append(True)
-                out.weights.append(len(range(p, min(nxt + 1, gt_len))) / (nxt - p + 1))
-            else:
-                out.overlaps.append(overlaps[p:])
-                out.failed.append(False)
-                out.weights.append((n - p) / (gt_len - p + 1e-16))
-        return out
-
-    def accuracy(self, parts: Sequence[SequenceParts]) -> float:
-        """``nanmean`` over all sequences' frames pooled."""
-        allov = np.concatenate([s.frame_overlaps for s in parts])
-        return float(np.nanmean(allov)) if np.isfinite(allov).any() else 0.0
-
-    def start_curve(self, curve: FloatArray) -> None:
-        curve[0] = 1.0
-
-    def eao_window(self, curve: FloatArray, interval: tuple[int, int]) -> FloatArray:
-        low, high = interval
-        return curve[low - 1 : high]  # one index off
-
-
-CONVENTIONS: Mapping[str, ScoringConvention] = {"vot": VOTConvention(), "pysot": PysotConvention()}
-
-
-def scoring_convention(convention: Convention | ScoringConvention) -> ScoringConvention:
-    """The strategy of a convention name (a strategy is returned as is)."""
-    if isinstance(convention, ScoringConvention):
-        return convention
-    if convention not in CONVENTIONS:
-        raise ValueError(f"unknown convention {convention!r}: expected 'vot' or 'pysot'")
-    return CONVENTIONS[convention]
-
-
 def _batched_overlaps(
     pairs: Sequence[tuple[FloatArray, FloatArray, tuple[float, float]]],
     conv: ScoringConvention,
@@ -456,7 +161,7 @@ def _batched_overlaps(
         sizes = np.concatenate(
             [np.tile(np.asarray(pairs[i][2], float), (len(pairs[i][0]), 1)) for i in members]
         )
-        ov = _overlaps(regions, gts, sizes, conv.name, overlap)
+        ov = pairwise_overlaps(regions, gts, sizes, conv.name, overlap)
         ov_eao = conv.eao_overlaps(regions, gts, sizes, ov, overlap)
         ends = np.cumsum([len(pairs[i][0]) for i in members])[:-1]
         for i, part, part_eao in zip(
@@ -626,7 +331,7 @@ def _tag_scores(
             k += 1
             n = len(ov)
             codes = t.codes[:n]
-            keep = (codes == REGION) & ~_burnin_mask(codes, burnin) & np.isfinite(ov)
+            keep = (codes == REGION) & ~burnin_mask(codes, burnin) & np.isfinite(ov)
             for tag, flags in seq_tags.items():
                 on = np.zeros(n, dtype=bool)
                 m = min(n, len(flags))
