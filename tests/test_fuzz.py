@@ -30,7 +30,7 @@ from tosd_track.regions.mask_raster import toolkit_overlaps
 from tosd_track.results import read_otb_result, read_vot_result
 from tosd_track.results.multistart import read_region_file
 from tosd_track.results.otb import read_times
-from tosd_track.submission.pack import check_archive
+from tosd_track.submission import check_archive
 from tosd_track.tracker.config import TrackerConfig, load_config
 
 from .conftest import write_images

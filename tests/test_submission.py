@@ -13,7 +13,7 @@ import pytest
 from tests.conftest import run_cli, write_images
 from tosd_track.errors import DatasetError, OutputError, SubmissionError
 from tosd_track.results.otb import write_otb_result
-from tosd_track.submission.pack import (
+from tosd_track.submission import (
     LINE_BYTES,
     MAX_FRAMES,
     PACK_MARK,

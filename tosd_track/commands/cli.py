@@ -161,7 +161,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 def _pack(args: argparse.Namespace) -> int:
     from ..errors import SubmissionError
-    from ..submission.pack import check_archive, pack
+    from ..submission import check_archive, pack
 
     if args.check:
         if args.results or args.archive or args.force or not args.data:
