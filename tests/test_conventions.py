@@ -35,13 +35,9 @@ import pytest
 
 from tosd_track.datasets.sequence import Sequence
 from tosd_track.errors import ConfigError, ResultFormatError
-from tosd_track.metrics.conventions import (
-    CONVENTIONS,
-    ConventionScore,
-    one_pass_rules,
-    score_one_pass,
-)
+from tosd_track.metrics.conventions import ConventionScore, score_one_pass
 from tosd_track.metrics.ope import evaluate_ope
+from tosd_track.metrics.ope_rules import CONVENTIONS, one_pass_rules
 
 from .conventions_cases import SIZE, generated_case, without_refused
 

@@ -8,8 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tosd_track.metrics.conventions import GOT10K, score_one_pass
+from tosd_track.metrics.conventions import score_one_pass
 from tosd_track.metrics.ope import evaluate_ope, score_sequence
+from tosd_track.metrics.ope_rules import GOT10K
 from tosd_track.results import find_result_file, read_otb_result
 
 got10k_metrics = pytest.importorskip("got10k.utils.metrics")

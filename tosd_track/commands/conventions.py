@@ -26,14 +26,8 @@ from ..evaluation.protocols import OnePass, protocol_for
 from ..evaluation.scoring import OTB_LAYOUT, tracker_dirs
 from ..files.atomic import atomic_write_text
 from ..files.outputs import output_folder
-from ..metrics.conventions import (
-    CONVENTIONS,
-    ConventionScore,
-    OPERules,
-    one_pass_rules,
-    refusal,
-    score_one_pass,
-)
+from ..metrics.conventions import ConventionScore, refusal, score_one_pass
+from ..metrics.ope_rules import CONVENTIONS, OPERules, one_pass_rules
 from ..report.tables import md_cell
 from ..results.otb import find_one_pass_result, read_otb_result
 

@@ -35,8 +35,8 @@ from ..datasets import (
     read_dataset,
 )
 from ..errors import ConfigError, DatasetError, TosdError
-from ..metrics.conventions import OPERules, one_pass_rules
 from ..metrics.measures import Analysis, analysis_for
+from ..metrics.ope_rules import OPERules, one_pass_rules
 from ..metrics.vot import Convention
 from ..results.otb import read_otb_result, read_times, write_otb_result
 from ..results.vot import read_vot_result, vot_result_path, write_vot_result

@@ -30,8 +30,9 @@ import numpy as np
 
 from ..datasets import Sequence
 from ..errors import ResultFormatError
-from ..metrics.conventions import GOT10K, OPERules, refusal, score_one_pass
+from ..metrics.conventions import refusal, score_one_pass
 from ..metrics.ope import OPEScore
+from ..metrics.ope_rules import GOT10K, OPERules
 from ..metrics.speed import frames_per_second
 from ..metrics.vot import Convention, VOTScore, evaluate_vot, scoring_convention
 from ..results.otb import (

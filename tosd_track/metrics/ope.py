@@ -31,14 +31,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .conventions import (
-    GOT10K,
-    NORM_PRECISION_AT,
-    PRECISION_AT,
-    ConventionScore,
-    OPEScore,
-    score_one_pass,
-)
+from .conventions import ConventionScore, score_one_pass
+from .ope_rules import GOT10K, NORM_PRECISION_AT, PRECISION_AT, OPEScore
 
 __all__ = [
     "IOU_THRESHOLDS",
