@@ -10,8 +10,9 @@ import warnings
 from collections.abc import Sequence
 from typing import TypeAlias
 
-from ..errors import ConfigError, TosdError
+from ..errors import TosdError
 from ..version import __version__
+from .handlers import _bench, _demo, _pack, _score, _score_conventions, _track, _trax, _workspace
 
 __all__ = ["main"]
 
@@ -31,6 +32,7 @@ examples:
 #: OpenCV peers of the registry (tosd_track.peers.opencv.OPENCV_TRACKERS, which imports cv2 and
 #: the tracker: too slow for --help); tests/test_newcomer.py keeps the two equal
 _CV_PEERS = ("CSRT", "KCF", "MOSSE", "MedianFlow", "MIL")
+
 #: --convention of score: VOT's two, then the one-pass conventions that fit the report
 #: (tosd_track.metrics.conventions; kept here so that --help imports no numpy)
 _SCORE_CONVENTIONS = ("vot", "pysot", "got10k", "pytracking", "official", "official:lasot")
@@ -80,184 +82,6 @@ def _at_least_one(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
-
-
-def _score(args: argparse.Namespace) -> int:
-    from .score import default_out, score
-
-    out = args.out or str(default_out("score", args.kind, args.stack))
-    report = score(
-        args.kind, args.results, args.data, args.gt, args.convention, out, stack=args.stack
-    )
-    from ..report.tables import print_outcome
-
-    return print_outcome(report, out, not args.summary)
-
-
-def _score_conventions(args: argparse.Namespace) -> int:
-    from .conventions import compare_conventions
-
-    for flag, value in (("--stack", args.stack), ("--convention", args.convention)):
-        if value is not None:
-            raise ConfigError(
-                f"{flag} does not apply to --conventions, which scores one-pass results under "
-                "each convention it names"
-            )
-    if args.summary:
-        raise ConfigError("--summary does not apply to --conventions (its tables are overall)")
-    out = args.out or os.path.join("out", f"conventions-{args.kind}")
-    comparison = compare_conventions(
-        args.kind, args.results, data=args.data, gt=args.gt, conventions=args.conventions, out=out
-    )
-    print(comparison.markdown())
-    for w in comparison.warnings:
-        print(f"warning: {w}", file=sys.stderr)
-    print(f"tables written to {os.path.join(out, 'conventions.md')}", file=sys.stderr)
-    return 0
-
-
-def _bench(args: argparse.Namespace) -> int:
-    from .bench import BenchConfig, run_benchmark
-
-    if args.ray_address is not None and args.executor != "ray":
-        raise ConfigError("--ray-address applies to --executor ray only")
-    if args.workers is not None and args.executor == "ray":
-        raise ConfigError("--workers does not apply to --executor ray (one CPU per run)")
-    flags = {
-        "kind": args.kind,
-        "data": args.data,
-        "trackers": args.trackers,
-        "out": args.out,
-        "gt": args.gt,
-        "sequences": args.sequences,
-        "workers": args.workers,
-        "force": args.force or None,
-        "repetitions": args.repetitions,
-        "convention": args.convention,
-        "compare": args.compare,
-        "init": args.init,
-        "stack": args.stack,
-    }
-    if args.config:
-        cfg = BenchConfig.from_toml(args.config, **flags)
-    else:
-        missing = [k.upper() for k in ("kind", "data") if not flags[k]]
-        if missing:
-            raise ConfigError(
-                f"bench needs {' and '.join(missing)}: tosd-track bench otb|vot DATA "
-                "[--trackers ...] (or tosd-track bench --config FILE)"
-            )
-        cfg = BenchConfig.from_toml(None, **flags)
-    executor = None
-    if args.executor == "ray":
-        from .bench import RayExecutor
-
-        executor = RayExecutor(args.ray_address)
-    report = run_benchmark(cfg, executor)
-    from ..report.tables import print_outcome
-
-    return print_outcome(report, str(cfg.out), not args.summary, bench=True)
-
-
-def _pack(args: argparse.Namespace) -> int:
-    from ..errors import SubmissionError
-    from ..submission import check_archive, pack
-
-    if args.check:
-        if args.results or args.archive or args.force or not args.data:
-            raise ConfigError(
-                f"pack {args.server} --check ARCHIVE.zip --data DATASET takes no RESULTS, OUT"
-                " or --force and needs --data"
-            )
-        checked = check_archive(args.server, args.check, args.data)
-        for problem in checked.problems:
-            print(problem, file=sys.stderr)
-        if not checked.ok:
-            print(f"tosd-track: error: {len(checked.problems)} problem(s)", file=sys.stderr)
-            return 2
-        print(f"{args.check}: fit for the {args.server} server ({checked.sequences} sequences)")
-        return 0
-    if not args.results or not args.archive:
-        raise ConfigError(
-            f"pack needs RESULTS and OUT.zip: tosd-track pack {args.server} DIR OUT.zip"
-        )
-    try:
-        packed = pack(args.server, args.results, args.archive, data=args.data, force=args.force)
-    except SubmissionError as exc:
-        if len(exc.problems) == 1:
-            raise
-        for problem in exc.problems:  # one line each
-            print(problem, file=sys.stderr)
-        print(
-            f"tosd-track: error: {len(exc.problems)} problems, no archive written", file=sys.stderr
-        )
-        return 2
-    against = f", checked against {packed.checked} test sequences" if packed.checked else ""
-    print(f"{packed.archive}: {packed.sequences} sequences for {args.server}{against}")
-    return 0
-
-
-def _track(args: argparse.Namespace) -> int:
-    from .track import parse_box, track
-
-    box = parse_box(args.box) if args.box else None
-    res = track(
-        args.input,
-        box,
-        config=args.config,
-        out=args.out,
-        video=not args.no_video,
-        progress=not args.quiet,
-        max_frames=args.max_frames,
-        force=args.force,
-    )
-    print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
-    if res.sr is not None and res.pr is not None:
-        print(f"against the ground truth: SR {res.sr:.3f} (success AUC), PR@20 {res.pr:.3f}")
-    print(f"boxes: {res.csv} and {res.otb}")
-    if res.video:
-        print(f"video: {res.video}")
-    if res.interrupted:
-        import signal
-
-        signum = res.stop_signal or signal.SIGINT
-        print(
-            f"tosd-track: interrupted ({signal.Signals(signum).name}); the outputs hold the "
-            f"{res.frames} frames tracked",
-            file=sys.stderr,
-        )
-        # Ctrl-C is how a live source ends; a file's outputs cover only part of it (128 + the
-        # signal's number: 130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)
-        return 0 if res.live else 128 + int(signum)
-    return 0
-
-
-def _demo(args: argparse.Namespace) -> int:
-    from .demo import demo
-
-    res = demo(out=args.out, config=args.config)
-    print(
-        f"demo: {res.frames} frames, success AUC {res.success_auc:.3f}, lost in {res.lost_frames}"
-    )
-    print(f"video: {res.video}")
-    return 0
-
-
-def _trax(args: argparse.Namespace) -> int:
-    from ..integrations.trax import serve
-
-    serve(args.config, timeout=args.timeout)
-    return 0
-
-
-def _workspace(args: argparse.Namespace) -> int:
-    from ..integrations.vot_workspace import write_workspace
-
-    ws = write_workspace(
-        args.data, args.workspace, config=args.config, force=args.force, stack=args.stack
-    )
-    print(f"VOT toolkit workspace written to {ws}; run: vot evaluate --workspace {ws} tosd")
-    return 0
 
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
