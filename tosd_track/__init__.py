@@ -42,7 +42,11 @@ __all__ = [
     "__version__",
 ]
 
-_LAZY = {"Tracker": "tracker", "TrackResult": "tracker", "TrackerCV": "opencv_api"}
+_LAZY = {
+    "Tracker": "tracker.tosd_tracker",
+    "TrackResult": "tracker.tosd_tracker",
+    "TrackerCV": "integrations.opencv",
+}
 
 
 def __getattr__(name: str) -> Any:
