@@ -24,7 +24,8 @@ from .conftest import REPO
 
 #: module -> the extra its optional imports belong to (their own one-line error names it)
 EXTRA_OF = {
-    "tosd_track/commands/bench.py": "ray",
+    "tosd_track/execution/executors.py": "ray",  # RayExecutor: its error names the extra
+    "tosd_track/execution/pool.py": "ray",  # ray_map, reached only through RayExecutor
     "tosd_track/integrations/trax.py": "vot",
     "tosd_track/integrations/got10k.py": "got10k",
 }
@@ -125,5 +126,5 @@ def test_scipy_and_tomli_are_declared_as_imported() -> None:
 @pytest.mark.parametrize("extra", sorted(EXTRA_OF.values()))
 def test_a_missing_extra_is_named(extra: str) -> None:
     """Each optional module's error names its extra (``pip install 'tosd-track[EXTRA]'``)."""
-    (module,) = [m for m, e in EXTRA_OF.items() if e == extra]
-    assert f"pip install 'tosd-track[{extra}]'" in (REPO / module).read_text()
+    modules = [m for m, e in EXTRA_OF.items() if e == extra]
+    assert any(f"pip install 'tosd-track[{extra}]'" in (REPO / m).read_text() for m in modules)
