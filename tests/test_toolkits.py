@@ -56,7 +56,7 @@ def test_official_vot_toolkit_agrees_with_our_scorer(
     analysis = json.loads(Path(sorted(glob.glob(str(ws / "analysis/*.json")))[-1]).read_text())
     ar, eao = analysis["results"]["baseline"]["results"][:2]
     accuracy, failures = ar[0][0], ar[0][1]
-    ours = score("vot", ws / "results", data=data)["trackers"]["tosd"]
+    ours = score("vot", ws / "results", data=data)["trackers"]["tosd"]["baseline"]
     assert abs(ours["accuracy"] - accuracy) < 0.001
     assert abs(ours["failures_per_sequence"] - failures) < 0.001 and ours["failures"] == round(
         failures
