@@ -7,7 +7,8 @@ them, as a loaded machine would, and print a pass/fail table per number of busy 
 
 Each burner is a Python process spinning on one core (``while True: pass``), started before
 pytest and stopped (by its pid) when pytest ends, whatever happens. Exit status 1 when any test
-failed or errored under any load, 0 otherwise. Used by CI (.ci/run) with ``--busy 2``.
+failed or errored under any load, 0 otherwise. Not a step of .ci/run, which runs exactly the
+README's two commands: run it by hand (or in a CI of your own) before a release.
 """
 
 from __future__ import annotations
