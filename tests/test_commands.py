@@ -291,9 +291,8 @@ def test_ray_executor_on_a_local_instance(tmp_path: Path, monkeypatch: pytest.Mo
 
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
     data = _dataset(tmp_path / "ds", ("A", "B"))
-    ray.init(
-        num_cpus=2, include_dashboard=False, log_to_driver=False
-    )  # a local instance, for this test
+    # a new local instance for this test, never one another run on this machine left running
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         cfg = BenchConfig(
             kind="otb", data=data, trackers=("cv:KCF", "tosd:color"), out=tmp_path / "r"

@@ -126,7 +126,7 @@ def test_a_task_ray_gives_up_on_is_lost_and_the_others_go_on(
             os._exit(3)  # the worker dies, on every retry too
         return 10 * i
 
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
     try:
         got = dict(ray_map(die_on_odd, [0, 1, 2]))
     finally:
