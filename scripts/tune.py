@@ -1,0 +1,328 @@
+"""Tune the default tracker with leave-sequences-out cross-validation, and ablate its parts.
+
+    python scripts/tune.py ../shared/data/otb                         # run the search, print
+    python scripts/tune.py ../shared/data/otb --write out/tuned.toml  # ... and write the choice
+    python scripts/tune.py ../shared/data/otb --make-folds 5          # write the fold file once
+
+Every candidate of the search space (``configs/bench/tune-space.toml``: the default, each key
+of ``[search]`` at each of its values, each ``[ablations]`` entry) runs once on every sequence
+of the folds (``configs/bench/folds.toml``) through ``tosd-track bench`` (its workers, its
+resumable results under ``--out``), beside ``cv:CSRT``; the peers' published results
+(``--peers``) are scored with the same scorer. Then
+:func:`tosd_track.evaluation.crossval.cross_validate` chooses, for each fold, the candidate
+best on the other folds and scores the fold with it: the cross-validated SR. The tables:
+
+* the cross-validated SR beside the all-sequence SR of the candidate best on all (gap over 0.03:
+  the choice is fit to the data), CSRT and the peers, overall and per fold;
+* each key's effect on the cross-validated figure (the default against the default plus that
+  key's values): under 0.005 it is not a tuning key;
+* each ablation against the default;
+* per sequence: the shipped choice, the default, CSRT and the peers.
+
+``--write FILE`` writes the chosen setting (a variant of ``fusion``, its cross-validated figure
+in the header) only after a complete cross-validation; a search with missing runs writes
+nothing. ``--no-run`` scores what is already under ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+import statistics
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tosd_track.commands.bench import BenchConfig, run_benchmark, tracker_folder
+from tosd_track.datasets import Sequence, load_otb
+from tosd_track.errors import ConfigError
+from tosd_track.evaluation.crossval import (
+    CrossValidation,
+    SequenceFacts,
+    balanced_folds,
+    cross_validate,
+    folds_toml,
+    load_folds,
+    mean_score,
+)
+from tosd_track.files.atomic import atomic_write_text
+from tosd_track.metrics.ope import score_sequence
+from tosd_track.results.otb import find_one_pass_result, read_otb_result, read_times
+from tosd_track.tracker.config import TrackerConfig, _read_toml, check_types
+
+ROOT = Path(__file__).resolve().parents[1]
+PEER = "cv:CSRT"
+DEFAULT = "default"
+
+
+@dataclass(frozen=True)
+class Scores:
+    """One tracker's per-sequence SR, PR@20 and FPS (NaN where it has no result)."""
+
+    sr: dict[str, float]
+    pr: dict[str, float]
+    fps: dict[str, float]
+
+
+def candidates(space_path: Path) -> dict[str, dict[str, Any]]:
+    """The candidates of a search-space file: name -> the keys it changes (the default first)."""
+    data = _read_toml(space_path)
+    unknown = sorted(set(data) - {"search", "ablations"})
+    if unknown:
+        raise ConfigError(f"{space_path}: unknown tables: {', '.join(unknown)}")
+    out: dict[str, dict[str, Any]] = {DEFAULT: {}}
+    for key, values in data.get("search", {}).items():
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{space_path}: search.{key} must be a list of values")
+        for v in values:
+            out[f"{key}={v}"] = {key: v}
+    for name, keys in data.get("ablations", {}).items():
+        if not isinstance(keys, dict) or not keys:
+            raise ConfigError(f"{space_path}: ablations.{name} must be a table of keys")
+        out[name] = dict(keys)
+    for name, keys in out.items():  # every candidate a valid config, before anything runs
+        check_types(TrackerConfig, keys, f"{space_path}: {name}")
+        try:
+            TrackerConfig(**check_types(TrackerConfig, keys, name))
+        except TypeError as exc:
+            raise ConfigError(f"{space_path}: {name}: {exc}") from None
+    return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def config_text(keys: dict[str, Any], header: str = "") -> str:
+    """A ``fusion`` variant changing ``keys``."""
+    lines = [f"# {h}".rstrip() for h in header.splitlines()] + ['base = "fusion"']
+    lines += [f"{k} = {_toml_value(v)}" for k, v in sorted(keys.items())]
+    return "\n".join(lines) + "\n"
+
+
+def score_folder(folder: Path, seqs: list[Sequence]) -> Scores:
+    """SR, PR@20 and FPS of the one-pass results in ``folder`` (the got10k rules)."""
+    sr, pr, fps = {}, {}, {}
+    for s in seqs:
+        found = find_one_pass_result(folder, s.name)
+        if found is None:
+            continue
+        score = score_sequence(read_otb_result(found.boxes), s.boxes)
+        sr[s.name], pr[s.name] = score.sr, score.pr
+        times_path = found.times()
+        times = read_times(times_path) if times_path is not None else None
+        if times is not None and np.isfinite(times).all() and times.sum() > 0:
+            fps[s.name] = len(times) / float(times.sum())
+    return Scores(sr, pr, fps)
+
+
+def sequence_facts(seqs: list[Sequence]) -> list[SequenceFacts]:
+    """Frames, greyscale and first-box size of each sequence (its first frame read once)."""
+    facts = []
+    for s in seqs:
+        img = cv2.imread(str(s.frames[0]), cv2.IMREAD_UNCHANGED)
+        grey = img.ndim == 2 or bool(
+            np.array_equal(img[..., 0], img[..., 1]) and np.array_equal(img[..., 1], img[..., 2])
+        )
+        w, h = float(s.boxes[0][2]), float(s.boxes[0][3])
+        facts.append(SequenceFacts(s.name, len(s), grey, math.sqrt(w * h)))
+    return facts
+
+
+def _f(v: float) -> str:
+    return "-" if not math.isfinite(v) else f"{v:.3f}"
+
+
+def _median(values: list[float]) -> float:
+    return statistics.median(values) if values else math.nan
+
+
+def report(
+    cv: CrossValidation,
+    table: dict[str, Scores],
+    space: dict[str, dict[str, Any]],
+    folds: Any,
+    peers: dict[str, Scores],
+) -> str:
+    """The Markdown tables (see the module docstring)."""
+    names = list(folds.sequences)
+    sr = {c: s.sr for c, s in table.items()}
+    lines = ["## Cross-validated SR (each sequence scored by the setting chosen without it)", ""]
+    lines += ["| | SR | PR@20 | median FPS |", "|---|---|---|---|"]
+    cv_pr = mean_score(
+        {n: table[cv.chosen[i]].pr[n] for i, g in enumerate(folds.groups) for n in g}, names
+    )
+    lines.append(f"| tosd, cross-validated | **{cv.score:.3f}** | {cv_pr:.3f} | |")
+    best = table[cv.best]
+    lines.append(
+        f"| tosd, `{cv.best}` on all {len(names)} (chosen on them) | {cv.best_score:.3f} | "
+        f"{mean_score(best.pr, names):.3f} | {_median(list(best.fps.values())):.0f} |"
+    )
+    d = table[DEFAULT]
+    lines.append(
+        f"| tosd:fusion (default, untuned) | {mean_score(d.sr, names):.3f} | "
+        f"{mean_score(d.pr, names):.3f} | {_median(list(d.fps.values())):.0f} |"
+    )
+    for p, s in peers.items():
+        fps = _median(list(s.fps.values()))
+        shown = f"{fps:.0f}" if math.isfinite(fps) else "-"
+        lines.append(
+            f"| {p} | {mean_score(s.sr, names):.3f} | {mean_score(s.pr, names):.3f} | {shown} |"
+        )
+    lines += ["", f"gap (all-sequence minus cross-validated): {cv.gap:+.3f}", ""]
+    lines += [
+        "| fold | sequences | chosen on the others | held-out SR | default | "
+        + " | ".join(peers)
+        + " |",
+        "|---|---|---|---|---|" + "---|" * len(peers),
+    ]
+    for i, g in enumerate(folds.groups):
+        cells = [_f(mean_score(s.sr, g)) for s in peers.values()]
+        lines.append(
+            f"| {i + 1} | {', '.join(g)} | `{cv.chosen[i]}` | {_f(mean_score(cv.held_out, g))} | "
+            f"{_f(mean_score(d.sr, g))} | " + " | ".join(cells) + " |"
+        )
+    lines += ["", "## Each key's effect on the cross-validated SR", ""]
+    lines += ["| key | values | CV SR with them | effect | tuning key? |", "|---|---|---|---|---|"]
+    base = cross_validate({DEFAULT: sr[DEFAULT]}, folds).score
+    keys: dict[str, list[str]] = {}
+    for c, k in space.items():
+        if c != DEFAULT and "=" in c:
+            keys.setdefault(next(iter(k)), []).append(c)
+    for key, cands in keys.items():
+        sub = {DEFAULT: sr[DEFAULT], **{c: sr[c] for c in cands}}
+        eff = cross_validate(sub, folds).score - base
+        vals = ", ".join(c.split("=", 1)[1] for c in cands)
+        lines.append(
+            f"| `{key}` | {vals} | {base + eff:.3f} | {eff:+.3f} | "
+            f"{'yes' if abs(eff) >= 0.005 else 'no (< 0.005)'} |"
+        )
+    lines += ["", "## Ablations (all sequences; a fixed setting's CV SR is its mean)", ""]
+    lines += [
+        "| part switched off | keys | SR | vs default | median FPS |",
+        "|---|---|---|---|---|",
+    ]
+    for c, k in space.items():
+        if c == DEFAULT or "=" in c:
+            continue
+        s = table[c]
+        lines.append(
+            f"| {c} | `{', '.join(f'{a}={_toml_value(b)}' for a, b in k.items())}` | "
+            f"{mean_score(s.sr, names):.3f} | {mean_score(s.sr, names) - mean_score(d.sr, names):+.3f} | "
+            f"{_median(list(s.fps.values())):.0f} |"
+        )
+    lines += ["", "## Per sequence: SR (PR@20)", ""]
+    cols = {"held-out choice": None, "default": DEFAULT, **{p: p for p in peers}}
+    lines += [
+        "| sequence | fold | " + " | ".join(cols) + " | default FPS |",
+        "|---|---|" + "---|" * (len(cols) + 1),
+    ]
+    for i, g in enumerate(folds.groups):
+        for n in g:
+            cells = [f"{cv.held_out[n]:.3f} ({table[cv.chosen[i]].pr[n]:.3f})"]
+            cells.append(f"{d.sr[n]:.3f} ({d.pr[n]:.3f})")
+            cells += [
+                f"{_f(s.sr.get(n, math.nan))} ({_f(s.pr.get(n, math.nan))})" for s in peers.values()
+            ]
+            lines.append(
+                f"| {n} | {i + 1} | " + " | ".join(cells) + f" | {_f(d.fps.get(n, math.nan))} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("data", type=Path, help="OTB folder")
+    ap.add_argument("--folds", type=Path, default=ROOT / "configs/bench/folds.toml")
+    ap.add_argument("--space", type=Path, default=ROOT / "configs/bench/tune-space.toml")
+    ap.add_argument("--out", type=Path, default=Path("out/tune"))
+    ap.add_argument(
+        "--peers", type=Path, default=None, help="published results, a folder per tracker"
+    )
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--no-run", action="store_true", help="score what is under --out")
+    ap.add_argument("--write", type=Path, default=None, help="write the chosen setting here")
+    ap.add_argument("--make-folds", type=int, metavar="K", help="write K balanced folds to --folds")
+    args = ap.parse_args(argv)
+    try:
+        return _main(args)
+    except (ConfigError, ValueError) as exc:
+        print(f"tune: {exc}", file=sys.stderr)
+        return 2
+
+
+def _main(args: argparse.Namespace) -> int:
+    seqs = load_otb(args.data)
+    if args.make_folds:
+        facts = sequence_facts(seqs)
+        folds = balanced_folds(facts, args.make_folds, str(args.folds))
+        header = (
+            f"Fixed folds for leave-sequences-out tuning (scripts/tune.py), written once by\n"
+            f"  python scripts/tune.py {args.data} --make-folds {args.make_folds}\n"
+            "balanced in grey/colour, target size and length from those facts alone (no score)."
+        )
+        atomic_write_text(args.folds, folds_toml(folds, {f.name: f for f in facts}, header))
+        print(args.folds.read_text(), end="")
+        return 0
+    folds = load_folds(args.folds, [s.name for s in seqs])  # a missing sequence: refused here
+    wanted = set(folds.sequences)
+    seqs = [s for s in seqs if s.name in wanted]
+    space = candidates(args.space)
+    cfg_dir = (args.out / "configs").resolve()
+    names = {}
+    for c, keys in space.items():
+        path = cfg_dir / f"{c}.toml"
+        names[c] = f"tosd:{path}"
+        if not args.no_run:
+            text = config_text(keys, f"tune.py candidate {c}")
+            if not path.is_file() or path.read_text() != text:
+                atomic_write_text(path, text)
+    bench_out = args.out / "bench"
+    if not args.no_run:
+        run_benchmark(
+            BenchConfig(
+                kind="otb",
+                data=args.data,
+                trackers=(*names.values(), PEER),
+                out=bench_out,
+                sequences=tuple(s.name for s in seqs),
+                workers=args.workers,
+            ),
+        )
+    results = bench_out / "results"
+    table = {c: score_folder(results / tracker_folder(n), seqs) for c, n in names.items()}
+    peers = {PEER: score_folder(results / tracker_folder(PEER), seqs)}
+    if args.peers is not None:
+        for d in sorted(p for p in args.peers.iterdir() if p.is_dir()):
+            peers[d.name] = score_folder(d, seqs)
+    cv = cross_validate({c: s.sr for c, s in table.items()}, folds)  # refuses missing runs
+    text = report(cv, table, space, folds, peers)
+    print(text, end="")
+    atomic_write_text(args.out / "tune.md", text)
+    if args.write is not None:
+        cmd = "python scripts/tune.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        header = (
+            f"Chosen by scripts/tune.py on the folds of {args.folds.name}: `{cv.best}`.\n"
+            f"cross-validated SR {cv.score:.3f}, all-sequence SR {cv.best_score:.3f} "
+            f"(gap {cv.gap:+.3f}) over {len(folds.sequences)} sequences\n  {cmd}"
+        )
+        atomic_write_text(args.write, config_text(space[cv.best], header))
+        print(f"wrote {args.write}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
