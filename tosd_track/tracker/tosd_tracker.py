@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..descriptors import hsv_bin_index
+from ..descriptors.fusion import similarity
 from ..errors import TrackerStateError
 from .appearance import ColourModel, TemplateModel
 from .config import TrackerConfig, load_config
@@ -34,6 +35,7 @@ from .cues import CueFusion
 from .dcf import ScaleFilter, make_matcher
 from .describer import Describer, make_describer
 from .geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
+from .lost import LostModel, lost_signals
 from .motion import MotionModel
 from .proposals import DenseMatcher, motion_prior
 from .redetect import Redetector
@@ -56,7 +58,9 @@ class TrackResult:
         predicted_box: the Kalman prediction the search was gated on.
         mask: the chosen candidate's object mask over the part of ``box`` (rounded to whole
             pixels) inside the frame (``mask_offset`` is its top-left corner in the frame), or
-            None when lost or when the box lies outside the frame.
+            None when the match is held lost or when the box lies outside the frame.
+        signals: the frame's lost-flag signals (:data:`~tosd_track.tracker.lost.SIGNALS`), or
+            None (a tracker without them).
     """
 
     box: Box
@@ -65,6 +69,7 @@ class TrackResult:
     predicted_box: Box
     mask: NDArray[np.bool_] | None = None
     mask_offset: tuple[int, int] = (0, 0)
+    signals: NDArray[np.float64] | None = None
 
     def full_mask(self, shape: tuple[int, int]) -> NDArray[np.bool_]:
         """The mask pasted into an all-False frame of ``shape`` ``(H, W)``."""
@@ -183,6 +188,7 @@ class Tracker:
         cfg = self.config
         self.segmenter = segmenter or make_segmenter(cfg)
         self.describer = make_describer(self.config)
+        self.lost_model = LostModel.load() if cfg.lost_flag == "learned" else None
         self._target: _Target | None = None
         self._busy = threading.Lock()
 
@@ -245,9 +251,13 @@ class Tracker:
         if far is not None:
             cand, centre = far
         conf, best = cand.confidence, cand.best
-        if t.state.judge(conf):
-            return TrackResult(predicted, conf, True, predicted)
+        level = t.state.level
+        held = t.state.judge(conf)
         cx, cy = t.geometry.to_frame(cand.found[best], cand.crop_shape, *centre, t.scale)
+        signals = self._signals(t, cand, level, math.hypot(cx - pcx, cy - pcy), held)
+        if held:
+            return TrackResult(predicted, conf, True, predicted, signals=signals)
+        flagged = self.lost_model is not None and self.lost_model.is_lost(signals)
         if far is not None:
             t.motion.restart(cx, cy)
         learns = t.state.learns(conf)
@@ -257,7 +267,27 @@ class Tracker:
         if learns:
             self._learn(t, cand)
         mask, offset = t.geometry.frame_mask(cand.masks[best], cand.wins[best], box)
-        return TrackResult(box, conf, False, predicted, mask, offset)
+        return TrackResult(box, conf, flagged, predicted, mask, offset, signals)
+
+    @staticmethod
+    def _signals(
+        t: _Target, cand: Candidates, level: float | None, jump_px: float, held: bool
+    ) -> NDArray[np.float64]:
+        """The frame's lost-flag signals (:data:`~tosd_track.tracker.lost.SIGNALS`)."""
+        fused, best = t.cues.fused, cand.best
+        d = cand.desc.stacked[fused][best : best + 1]
+        w0, h0 = t.geometry.size0
+        size = math.sqrt(w0 * h0) * t.scale  # frame px
+        return lost_signals(
+            cand.confidence,
+            level,
+            float(similarity(d, t.cues.first[fused])[0]),
+            float(similarity(d, t.cues.running[fused])[0]),
+            cand.margin(t.geometry.tw, t.geometry.th),
+            jump_px / max(size, 1e-6),
+            t.scale,
+            held,
+        )
 
     def _gate(self, t: _Target, predicted: Box) -> float:
         """The search region's size in target sizes: wider while lost or uncertain."""
