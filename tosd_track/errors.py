@@ -13,6 +13,7 @@ __all__ = [
     "DatasetError",
     "ExecutorError",
     "FrameError",
+    "InputPathError",
     "OutputError",
     "ResultFormatError",
     "SubmissionError",
@@ -52,6 +53,11 @@ class ConfigError(TosdError):
 
 class TrackerStateError(TosdError):
     """A tracker method was called in the wrong state (e.g. ``update`` before ``init``)."""
+
+
+class InputPathError(TosdError):
+    """A path that is not inside the folder a server may read (``..``, an absolute path, a
+    symbolic link out of it), or that is not there."""
 
 
 class OutputError(TosdError):

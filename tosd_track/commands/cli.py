@@ -12,7 +12,17 @@ from typing import TypeAlias
 
 from ..errors import TosdError
 from ..version import __version__
-from .handlers import _bench, _demo, _pack, _score, _score_conventions, _track, _trax, _workspace
+from .handlers import (
+    _bench,
+    _demo,
+    _pack,
+    _score,
+    _score_conventions,
+    _serve,
+    _track,
+    _trax,
+    _workspace,
+)
 
 __all__ = ["main"]
 
@@ -105,6 +115,13 @@ def _add_track(sub: Subparsers) -> None:
     tr.add_argument("--config", default="fusion", help=_config_help())
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
     tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
+    tr.add_argument(
+        "--start",
+        type=int,
+        default=0,
+        metavar="N",
+        help="start at frame N (0-based; --box is the box there; default 0)",
+    )
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
     tr.add_argument(
         "--force",
@@ -120,6 +137,29 @@ def _add_track(sub: Subparsers) -> None:
         "130, 143, 129); a second one aborts. A frame that cannot be read ends the run the same "
         "way (exit 2, the frame's file named)."
     )
+
+
+def _add_serve(sub: Subparsers) -> None:
+    sv = sub.add_parser(
+        "serve", help="a local web page: draw the box, watch it tracked, correct it, export"
+    )
+    sv.add_argument(
+        "input",
+        nargs="?",
+        default=".",
+        help="a folder whose videos, frame folders and sequences the page may open (nothing "
+        "outside it), or one of them (default: the current folder)",
+    )
+    sv.add_argument("--port", type=int, default=8765, help="port (default 8765; 0: a free one)")
+    sv.add_argument(
+        "--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1 only)"
+    )
+    sv.add_argument("--out", default="out/serve", help="export folder (default out/serve)")
+    sv.add_argument("--tracker", default="tosd:fusion", help="the tracker the page proposes")
+    sv.add_argument(
+        "--max-upload", type=float, default=512, metavar="MB", help="upload limit (default 512)"
+    )
+    sv.set_defaults(func=_serve)
 
 
 def _box_values_joined(argv: Sequence[str]) -> list[str]:
@@ -311,7 +351,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--version", action="version", version=f"tosd-track {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
-    for add in (_add_track, _add_demo_trax_workspace, _add_score, _add_bench, _add_pack):
+    for add in (
+        _add_track,
+        _add_demo_trax_workspace,
+        _add_score,
+        _add_bench,
+        _add_pack,
+        _add_serve,
+    ):
         add(sub)
     return ap
 

@@ -125,6 +125,16 @@ def _pack(args: argparse.Namespace) -> int:
     return 0
 
 
+def _serve(args: argparse.Namespace) -> int:
+    from .serve import serve
+
+    def ready(url: str) -> None:
+        print(f"serving {args.input} at {url} (Ctrl-C stops)", flush=True)
+
+    serve(args.input, args.host, args.port, args.out, args.tracker, args.max_upload, ready)
+    return 0
+
+
 def _track(args: argparse.Namespace) -> int:
     from .track import parse_box, track
 
@@ -138,6 +148,7 @@ def _track(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         max_frames=args.max_frames,
         force=args.force,
+        start=args.start,
     )
     print(f"{res.frames} frames at {res.fps:.0f} fps, lost in {res.lost_frames}")
     if res.sr is not None and res.pr is not None:

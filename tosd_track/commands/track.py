@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from ..datasets import load_otb_sequence, load_vot_sequence, open_frames
 from ..datasets.frames import FolderSource, file_url_path, is_live, source_name
+from ..datasets.sequence import Sequence
 from ..errors import BoxError, ConfigError, FrameError
 from ..evaluation.runner import OnePassSchedule, Step, init_box_at, run_frames
 from ..execution.progress import Progress
@@ -47,7 +48,7 @@ from ..tracker.config import TrackerConfig
 from ..tracker.tosd_tracker import Tracker
 from .annotate import VideoWriter, draw_result
 
-__all__ = ["TrackOutput", "parse_box", "track"]
+__all__ = ["CSV_HEADER", "TrackInput", "TrackOutput", "csv_row", "open_input", "parse_box", "track"]
 
 Box = tuple[float, float, float, float]
 
@@ -101,7 +102,13 @@ class TrackOutput:
 
 
 @dataclass
-class _Input:
+class TrackInput:
+    """An opened input: its frames (read once, in order), the default initial box, fps, the
+    outputs' name, the length where known and, for a sequence folder, the ground truth
+    (0-based pixels, x,y,w,h). ``init(i)`` is a sequence's ground-truth box at frame ``i``
+    as a tracker starts from it (None where unknown); ``frame_files`` a frame folder's or a
+    sequence's image files, in order (empty for a video, a camera or a stream)."""
+
     frames: Iterable[NDArray[np.uint8]]
     box: Box | None  # a sequence folder's first ground-truth box
     fps: float
@@ -112,6 +119,8 @@ class _Input:
     files: Callable[[], Iterable[Path]] = tuple  # the input's files (outputs never replace them)
     label: Callable[[int], str] = str  # frame i as a message names it (its file)
     what: str = ""  # the source as messages name it
+    init: Callable[[int], Box | None] = lambda i: None
+    frame_files: tuple[Path, ...] = ()
 
 
 def _folder_files(folder: Path, frames: Iterable[str | Path]) -> Iterator[Path]:
@@ -128,9 +137,14 @@ def _video_path(source: str | Path) -> Path | None:
     return Path(source)
 
 
-def _source(source: str | Path | int) -> _Input:
-    """Frames, the default initial box and the ground truth (sequence folders), fps, a name for
-    the outputs and the length where known."""
+def _init_at(seq: Sequence) -> Callable[[int], Box | None]:
+    """The box a tracker starts from at frame ``i`` of ``seq`` (None where unknown)."""
+    return lambda i: init_box_at(seq, i) if 0 <= i < len(seq) else None
+
+
+def open_input(source: str | Path | int) -> TrackInput:
+    """Open what :func:`track` reads (see there); a :class:`FrameError` where it cannot be
+    read. Frames are decoded as they are iterated; call ``close`` where set."""
     path = Path(source) if not isinstance(source, int) else None
     if path is not None and not is_live(source) and path.is_dir():
         seq = None
@@ -142,7 +156,7 @@ def _source(source: str | Path | int) -> _Input:
             # a VOT polygon: the bounding rectangle, as the VOT toolkit gives a rectangle tracker
             first = init_box_at(seq, 0)
             frames = seq.frames
-            return _Input(
+            return TrackInput(
                 seq.iter_frames(),
                 first,
                 30.0,
@@ -151,13 +165,16 @@ def _source(source: str | Path | int) -> _Input:
                 seq.boxes,
                 files=lambda: _folder_files(path, frames),
                 label=lambda i: str(frames[i]),
+                init=_init_at(seq),
+                frame_files=tuple(Path(f) for f in frames),
             )
     src = open_frames(source)
-    inp = _Input(src, None, src.fps, source_name(source), src.total, close=src.close)
+    inp = TrackInput(src, None, src.fps, source_name(source), src.total, close=src.close)
     if isinstance(src, FolderSource):
         folder, files = src.path, src.files
         inp.files = lambda: _folder_files(folder, files)
         inp.label = lambda i: str(files[i])
+        inp.frame_files = tuple(files)
     else:
         video = None if isinstance(source, int) or is_live(source) else _video_path(source)
         inp.files = lambda: () if video is None else (video,)
@@ -206,6 +223,21 @@ def _valid(gt: NDArray[np.float64]) -> bool:
     return bool(np.isfinite(gt).all() and gt[2] > 0 and gt[3] > 0)
 
 
+#: the columns of the CSV :func:`track` writes
+CSV_HEADER = ("frame", "x", "y", "w", "h", "score", "lost", "iou")
+
+
+def csv_row(
+    i: int, box: Box, score: float, lost: bool, gt: NDArray[np.float64] | None
+) -> list[str | int]:
+    """Frame ``i``'s CSV row: the box (2 decimals), score, lost (0/1) and the IoU with the
+    ground truth ``gt`` (N, 4) where it is known there (else empty)."""
+    iou = ""
+    if gt is not None and i < len(gt) and _valid(gt[i]):
+        iou = f"{float(box_iou(np.array(box), gt[i])[0]):.4f}"
+    return [i, *(f"{v:.2f}" for v in box), f"{score:.4f}", int(lost), iou]
+
+
 def track(
     source: str | Path | int,
     box: Box | None = None,
@@ -215,13 +247,16 @@ def track(
     progress: bool = True,
     max_frames: int | None = None,
     force: bool = False,
+    start: int = 0,
 ) -> TrackOutput:
-    """Track the object in ``box`` (default: a sequence folder's first ground-truth box).
+    """Track the object in ``box`` from frame ``start`` (0-based; default box: a sequence
+    folder's ground truth there).
 
     ``source``: a video file, a folder of frames, an OTB/VOT sequence folder, a camera index
     (an int, or an all-digit string that is not an existing path) or a stream URL (``http://``,
     ``https://``, ``rtsp://``, ``file://``...); a live one (camera, stream) needs ``box``.
-    ``max_frames`` stops after that many frames (the first included). Ctrl-C: see the module doc.
+    ``max_frames`` stops after that many frames (the first included); the frames before
+    ``start`` are read and skipped. Ctrl-C: see the module doc.
 
     Writes ``<out>/<name>.csv`` (frame, x, y, w, h, score, lost, iou; frames 0-based; ``iou``
     with the ground truth of a sequence folder, empty where there is none), the OTB result
@@ -236,10 +271,16 @@ def track(
         raise BoxError(f"{what}: a live source (camera or stream) needs --box x,y,w,h")
     if max_frames is not None and max_frames < 1:
         raise ConfigError(f"--max-frames {max_frames}: must be at least 1")
-    inp = _source(source)
+    if start < 0:
+        raise ConfigError(f"--start {start}: must be at least 0")
+    inp = open_input(source)
     inp.what = str(source)
     try:
-        return _track(inp, source, box, config, out, video, progress, max_frames, live, force)
+        if inp.total is not None and start >= inp.total:
+            raise ConfigError(f"--start {start}: {source} has {inp.total} frames")
+        return _track(
+            inp, source, box, config, out, video, progress, max_frames, live, force, start
+        )
     finally:
         if inp.close is not None:
             inp.close()
@@ -265,11 +306,12 @@ def _record(
     writer: VideoWriter | None,
     bar: Progress,
     stop: threading.Event,
+    start: int = 0,
 ) -> _Tally:
     """Write a CSV row (and a video frame) per step, until the frames end, ``stop`` is set or a
     frame cannot be tracked (:class:`FrameError`, kept in the tally)."""
     tally = _Tally()
-    rows.writerow(["frame", "x", "y", "w", "h", "score", "lost", "iou"])
+    rows.writerow(CSV_HEADER)
     while True:
         try:
             step = next(steps)
@@ -278,15 +320,12 @@ def _record(
         except FrameError as exc:
             tally.error = exc
             break
-        i, frame, res = step.index, step.frame, step.result
+        i, frame, res = step.index + start, step.frame, step.result
         tally.spent += step.seconds
         b, score, is_lost = (first, 1.0, False) if res is None else (res.box, res.score, res.lost)
         tally.lost += is_lost
         tally.boxes.append(b)
-        iou = ""
-        if gt is not None and i < len(gt) and _valid(gt[i]):
-            iou = f"{float(box_iou(np.array(b), gt[i])[0]):.4f}"
-        rows.writerow([i, *(f"{v:.2f}" for v in b), f"{score:.4f}", int(is_lost), iou])
+        rows.writerow(csv_row(i, b, score, is_lost, gt))
         if writer is not None:
             writer.write(draw_result(frame, res, i, first))
         bar.update(seconds=step.seconds)
@@ -297,7 +336,7 @@ def _record(
 
 
 def _track(
-    inp: _Input,
+    inp: TrackInput,
     source: str | Path | int,
     box: Box | None,
     config: str | Path | TrackerConfig,
@@ -307,11 +346,12 @@ def _track(
     max_frames: int | None,
     live: bool,
     force: bool,
+    start: int = 0,
 ) -> TrackOutput:
     if box is None:
-        if inp.box is None:
+        box = inp.box if start == 0 else inp.init(start)
+        if box is None:
             raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
-        box = inp.box
     name, gt = inp.name, inp.gt
     tracker = Tracker(config)
     # the outputs replace any earlier ones only once all of them are complete
@@ -322,18 +362,20 @@ def _track(
         refuse_inputs(finals, inp.files())
         manifest = OutputManifest(folder)
         manifest.refuse_foreign(finals, force)
-        tally = _run(inp, tracker, box, gt, finals, manifest, video, progress, max_frames, stop)
+        tally = _run(
+            inp, tracker, box, gt, finals, manifest, video, progress, max_frames, stop, start
+        )
     boxes, lost, spent, interrupted = tally.boxes, tally.lost, tally.spent, tally.interrupted
     if tally.error is not None:
         n = len(boxes)
         raise FrameError(
-            f"{_frame_message(inp, n, tally.error)}; the outputs in {folder} hold the {n} frames "
+            f"{_frame_message(inp, start + n, tally.error)}; the outputs in {folder} hold the {n} frames "
             "before it"
         )
     codec = tally.codec
     sr = pr = None
     if gt is not None:
-        scored = score_sequence(np.array(boxes), gt[: len(boxes)])
+        scored = score_sequence(np.array(boxes), gt[start : start + len(boxes)])
         sr, pr = scored.sr, scored.pr
     return TrackOutput(
         csv_path,
@@ -351,14 +393,14 @@ def _track(
     )
 
 
-def _frame_message(inp: _Input, index: int, exc: FrameError) -> str:
+def _frame_message(inp: TrackInput, index: int, exc: FrameError) -> str:
     """``exc``'s message, led by frame ``index``'s file where it does not name it already."""
     msg, where = str(exc), inp.label(index)
     return msg if msg.startswith(where) else f"{where}: {msg}"
 
 
 def _run(
-    inp: _Input,
+    inp: TrackInput,
     tracker: Tracker,
     box: Box,
     gt: NDArray[np.float64] | None,
@@ -368,20 +410,23 @@ def _run(
     progress: bool,
     max_frames: int | None,
     stop: _Stop,
+    start: int = 0,
 ) -> _Tally:
     """Track into staged files that replace ``finals`` (CSV, OTB text, video) once complete."""
     csv_path, otb_path = finals[:2]
-    total = inp.total if max_frames is None else min(inp.total or max_frames, max_frames)
+    left = None if inp.total is None else inp.total - start
+    total = left if max_frames is None else min(left or max_frames, max_frames)
     with StagedFiles(manifest, inp.name) as staged:
         writer = VideoWriter(staged.path(finals[2]), inp.fps) if video else None
         frames = iter(inp.frames)
-        steps = run_frames(tracker, islice(frames, max_frames), OnePassSchedule(box))
+        end = None if max_frames is None else start + max_frames
+        steps = run_frames(tracker, islice(frames, start, end), OnePassSchedule(box))
         try:
             with (
                 staged.path(csv_path).open("w", newline="") as f,
                 Progress(total, f"tracking {inp.name}", enabled=None if progress else False) as bar,
             ):
-                tally = _record(steps, box, gt, csv.writer(f), writer, bar, stop)
+                tally = _record(steps, box, gt, csv.writer(f), writer, bar, stop, start)
         finally:
             for it in (steps, frames):  # the decoder stops (a camera is released) at once
                 close = getattr(it, "close", None)
@@ -391,7 +436,7 @@ def _run(
                 writer.close()
         if not tally.boxes:
             if tally.error is not None:
-                raise FrameError(_frame_message(inp, 0, tally.error))
+                raise FrameError(_frame_message(inp, start, tally.error))
             if stop.is_set():
                 raise KeyboardInterrupt
             raise FrameError(f"{inp.what}: no frames to track")
