@@ -6,6 +6,7 @@ into place only when whole)."""
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import signal
 import sys
 import threading
@@ -21,7 +22,7 @@ from ...registry import validate_tracker_name
 from .app import App, ServeSettings, _error
 from .inputs import kind_of, resolve_input
 
-__all__ = ["make_server", "serve"]
+__all__ = ["is_loopback", "make_server", "serve"]
 
 _MAX_JSON = 64 * 1024  # bytes a JSON request body may have
 
@@ -75,6 +76,16 @@ class _Handler(BaseHTTPRequestHandler):
         self._send(self.app.post(path, query, self.rfile.read(length)))
 
 
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` is this machine alone (``localhost``, 127.0.0.0/8, ``::1``)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
 def make_server(
     settings: ServeSettings, host: str = "127.0.0.1", port: int = 8765
 ) -> tuple[ThreadingHTTPServer, App]:
@@ -118,7 +129,7 @@ def serve(
     Ctrl-C or SIGTERM; ``ready(url)`` is called once it listens. A host other than a loopback
     one gives a warning: anyone who reaches it can read the videos under ``input``."""
     settings = _settings(input, out, tracker, max_upload_mb)
-    if host not in ("127.0.0.1", "localhost", "::1"):
+    if not is_loopback(host):
         warnings.warn(
             f"--host {host}: the page, the frames under {settings.root} and its exports are open "
             "to every machine that reaches this address (no password)",
