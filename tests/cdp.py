@@ -128,14 +128,18 @@ class Browser:
         return r["result"].get("value")
 
     def wait(self, expression: str, timeout: float = 60.0) -> Any:
-        """Poll a JavaScript expression until it is truthy; its value."""
+        """Poll a JavaScript expression until it is truthy; its value. An exception while the
+        page loads (no document yet) counts as false."""
         deadline = time.monotonic() + timeout
         while True:
-            value = self.eval(expression)
+            try:
+                value, error = self.eval(expression), ""
+            except RuntimeError as exc:
+                value, error = None, f" (last: {exc})"
             if value:
                 return value
             if time.monotonic() > deadline:
-                raise TimeoutError(f"{expression} still false after {timeout:.0f} s")
+                raise TimeoutError(f"{expression} still false after {timeout:.0f} s{error}")
             time.sleep(0.05)
 
     def mouse(self, kind: str, x: float, y: float) -> None:

@@ -155,7 +155,11 @@ def _add_serve(sub: Subparsers) -> None:
         "--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1 only)"
     )
     sv.add_argument("--out", default="out/serve", help="export folder (default out/serve)")
-    sv.add_argument("--tracker", default="tosd:fusion", help="the tracker the page proposes")
+    sv.add_argument(
+        "--tracker",
+        default="tosd:fusion",
+        help="the tracker the page proposes: a registry name (default tosd:fusion)",
+    )
     sv.add_argument(
         "--max-upload", type=float, default=512, metavar="MB", help="upload limit (default 512)"
     )

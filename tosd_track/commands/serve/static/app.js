@@ -94,6 +94,8 @@
   function show(i) {
     // one image at a time: a newer request waits for the one under way, then replaces it
     S.frame = i;
+    const held = heldRow(i);
+    if (held && !S.drawn) setBoxFields(held);
     $("slider").value = i;
     $("frameno").textContent = `frame ${i}`;
     if (S.loading) { S.pending = i; return Promise.resolve(); }
