@@ -158,6 +158,10 @@ def test_wheel_has_no_top_level_trackers(wheel: Path) -> None:
     missing = sorted(modules - set(names))
     assert not missing, f"add their packages to [tool.setuptools] packages: {missing}"
     assert "tosd_track/peers/opencv.py" in names
+    # the page of `serve` is served from the package (package-data)
+    static = REPO / "tosd_track/commands/serve/static"
+    pages = {f"tosd_track/commands/serve/static/{p.name}" for p in static.iterdir()}
+    assert pages and pages <= set(names), sorted(pages - set(names))
 
 
 @pytest.mark.slow

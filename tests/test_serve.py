@@ -360,3 +360,22 @@ def test_ctrl_c_stops_the_server_and_keeps_exports(tmp_path: Path) -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait(30)
+
+
+def test_track_from_a_later_frame(tmp_path: Path) -> None:
+    """``track --start N``: the rows start at N, a sequence starts from its ground truth there;
+    a start outside the input is a one-line error (exit 2) that writes nothing."""
+    from .conftest import run_cli, write_otb_sequence
+
+    gt = np.array([[10 + i, 20, 16, 16] for i in range(12)], dtype=np.float64)
+    seq = write_otb_sequence(tmp_path, "S", gt)
+    res = track(seq, out=tmp_path / "o", video=False, progress=False, start=5)
+    rows = _csv_rows(res.csv.read_text())[1:]
+    assert [int(r.split(",")[0]) for r in rows] == list(range(5, 12))
+    assert rows[0] == "5,15.00,20.00,16.00,16.00,1.0000,0,1.0000"
+    assert len(res.otb.read_text().splitlines()) == 7 and res.frames == 7
+    for start, words in (("12", "--start 12: "), ("-1", "--start -1: must be at least 0")):
+        out = run_cli("track", str(seq), "--start", start, "--out", str(tmp_path / "bad"))
+        assert out.returncode == 2 and words in out.stderr, out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "bad").exists()
