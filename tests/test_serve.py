@@ -362,10 +362,12 @@ def test_ctrl_c_stops_the_server_and_keeps_exports(tmp_path: Path) -> None:
             proc.wait(30)
 
 
-def test_track_from_a_later_frame(tmp_path: Path) -> None:
+def test_track_from_a_later_frame(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """``track --start N``: the rows start at N, a sequence starts from its ground truth there;
     a start outside the input is a one-line error (exit 2) that writes nothing."""
-    from .conftest import run_cli, write_otb_sequence
+    from tosd_track.commands.cli import main
+
+    from .conftest import write_otb_sequence
 
     gt = np.array([[10 + i, 20, 16, 16] for i in range(12)], dtype=np.float64)
     seq = write_otb_sequence(tmp_path, "S", gt)
@@ -375,7 +377,23 @@ def test_track_from_a_later_frame(tmp_path: Path) -> None:
     assert rows[0] == "5,15.00,20.00,16.00,16.00,1.0000,0,1.0000"
     assert len(res.otb.read_text().splitlines()) == 7 and res.frames == 7
     for start, words in (("12", "--start 12: "), ("-1", "--start -1: must be at least 0")):
-        out = run_cli("track", str(seq), "--start", start, "--out", str(tmp_path / "bad"))
-        assert out.returncode == 2 and words in out.stderr, out.stderr
-        assert len(out.stderr.strip().splitlines()) == 1
+        assert main(["track", str(seq), "--start", start, "--out", str(tmp_path / "bad")]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "bad").exists()
+
+
+def test_serve_refuses_bad_options_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from tosd_track.commands.cli import main
+
+    for args, words in [
+        ([str(tmp_path / "none")], "none: no such file or folder"),
+        ([str(tmp_path), "--tracker", "x:y"], "unknown tracker 'x:y'"),
+        ([str(tmp_path), "--max-upload", "0"], "--max-upload 0: must be positive"),
+    ]:
+        assert main(["serve", *args, "--port", "0"]) == 2
+        out = capsys.readouterr()
+        assert words in out.err and len(out.err.strip().splitlines()) == 1, out.err
+        assert not out.out

@@ -112,6 +112,21 @@ def test_draw_track_redraw_continue_and_download_in_chromium(tmp_path: Path) -> 
         )
         assert exported == csv
         problems, requests = page.problems(), page.requested()
+        # a box typed outside the frame: the page says so in words, the server answers on
+        page.eval(
+            "(() => { const x = document.getElementById('bx'); x.value = 5000;"
+            " x.dispatchEvent(new Event('change')); })()"
+        )
+        page.key(" ", "Space", 32)
+        said = page.wait(
+            "(() => { const t = document.getElementById('message').textContent;"
+            " return t.includes('outside the frame') && t; })()"
+        )
+        assert "box [5000" in said and "(704 x 400 pixels)" in said, said
+        later = page.problems()[len(problems) :]
+        assert later and all("400" in p for p in later), later  # that request's answer only
+        assert page.eval("fetch('/api/settings').then(r => r.status)") == 200
+        requests = page.requested()
     finally:
         if page is not None:
             page.close()
