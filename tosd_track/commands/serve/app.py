@@ -235,6 +235,8 @@ class App:
         from ...files.atomic import atomic_write_bytes
 
         atomic_write_bytes(self.uploads / name, body)
+        with self._lock:  # a file uploaded again under its name is opened afresh
+            self.clips.pop(str((self.uploads / name).resolve()), None)
         try:
             clip = self.clip(f"upload:{name}")
         except TosdError:

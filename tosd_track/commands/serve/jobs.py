@@ -30,6 +30,11 @@ from .inputs import Clip, encode_jpeg
 
 __all__ = ["Job", "Row", "check_box"]
 
+
+def _csv_args(r: Row) -> tuple[int, Box, float, bool]:
+    return r.frame, r.box, r.score, r.lost
+
+
 Box = tuple[float, float, float, float]
 _ids = count(1)
 
@@ -220,8 +225,9 @@ class Job:
 
     def state_json(self) -> dict[str, Any]:
         """The state as the API answers it: frames done (this job's), total (of this job, None
-        when unknown), fps, ETA (s), the last frame, the hand-set frames and, with a ground
-        truth, the per-frame IoU, SR and PR@20 so far."""
+        when unknown), fps, ETA (s), the frames held, the hand-set ones and, with a ground
+        truth, SR and PR@20 so far; once it is no longer running, every box held and, with a
+        ground truth, the IoU of each frame."""
         rows = self.rows()
         with self._lock:
             state, error, seconds = self.state, self.error, self.seconds
@@ -248,13 +254,15 @@ class Job:
             "hand": [r.frame for r in rows if r.hand],
             "box": list(rows[-1].box) if rows else None,
             "lost": bool(rows[-1].lost) if rows else False,
-            "boxes": [[round(v, 2) for v in r.box] for r in rows],
         }
+        if state != "running":  # the lists once, not at every poll of a long run
+            out["boxes"] = [[round(float(v), 2) for v in r.box] for r in rows]
         gt = self.clip.gt
         if gt is not None and rows and rows[0].frame == 0:
             n = min(len(rows), len(gt))
             scored = score_sequence(np.array([r.box for r in rows[:n]]), gt[:n])
-            ious = [csv_row(r.frame, r.box, r.score, r.lost, gt)[-1] for r in rows[:n]]
+            ious = [] if state == "running" else [csv_row(*_csv_args(r), gt)[-1] for r in rows[:n]]
             out["sr"], out["pr"] = round(scored.sr, 4), round(scored.pr, 4)
-            out["iou"] = [None if v == "" else float(v) for v in ious]
+            if state != "running":
+                out["iou"] = [None if v == "" else float(v) for v in ious]
         return out

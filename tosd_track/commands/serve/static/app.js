@@ -80,22 +80,22 @@
   }
 
   // -- frames and the box --------------------------------------------------------------------
-  function heldRow(i) {
+  function held(i) {  // whether the job holds frame i (its frames are contiguous)
     const j = S.job;
-    if (!j || j.first === null || i < j.first || i > j.last) return null;
-    return j.boxes[i - j.first];
+    return !!(j && j.first !== null && i >= j.first && i <= j.last);
   }
+  const heldBox = (i) => (held(i) && S.job.boxes ? S.job.boxes[i - S.job.first] : null);
 
   function frameUrl(i) {
-    if (S.job && heldRow(i)) return `/api/jobs/${S.job.id}/frames/${i}.jpg?t=${S.job.last}`;
+    if (held(i)) return `/api/jobs/${S.job.id}/frames/${i}.jpg?t=${S.job.last}`;
     return `/api/frames/${i}.jpg?input=${encodeURIComponent(S.input)}`;
   }
 
   function show(i) {
     // one image at a time: a newer request waits for the one under way, then replaces it
     S.frame = i;
-    const held = heldRow(i);
-    if (held && !S.drawn) setBoxFields(held);
+    const box = heldBox(i);
+    if (box && !S.drawn) setBoxFields(box);
     $("slider").value = i;
     $("frameno").textContent = `frame ${i}`;
     if (S.loading) { S.pending = i; return Promise.resolve(); }
@@ -117,7 +117,7 @@
 
   function draw() {
     if (S.image) ctx.drawImage(S.image, 0, 0, canvas.width, canvas.height);
-    const b = S.drag || (S.drawn || (S.frame === 0 && !heldRow(0)) ? S.box : null);
+    const b = S.drag || (S.drawn || (S.frame === 0 && !held(0)) ? S.box : null);
     if (b) {
       ctx.strokeStyle = "#ffd400"; ctx.lineWidth = 2; ctx.setLineDash([6, 3]);
       ctx.strokeRect(b[0], b[1], b[2], b[3]); ctx.setLineDash([]);
@@ -214,7 +214,7 @@
     else if (j.state === "stopped") say(`stopped at frame ${j.last}: draw a box and Track to continue from a frame`, true);
     if (j.sr !== undefined) {
       $("scores").textContent = `SR ${j.sr.toFixed(3)}, PR@20 ${j.pr.toFixed(3)} against the ground truth`;
-      plot(j.iou);
+      if (j.iou) plot(j.iou);
     }
   }
 
