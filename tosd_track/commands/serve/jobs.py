@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from collections.abc import Generator
 from dataclasses import dataclass
 from itertools import count, islice
@@ -122,7 +121,6 @@ class Job:
         self._stop = threading.Event()
         self.state, self.error = "running", ""
         self.seconds = 0.0  # tracking seconds of this job's frames
-        self.t0 = time.monotonic()
         self._last: tuple[int, NDArray[np.uint8], Any] | None = None
         self._tracker = make_tracker(tracker)
         self._thread = threading.Thread(target=self._run, name=f"job {self.id}", daemon=True)
