@@ -12,17 +12,7 @@ from typing import TypeAlias
 
 from ..errors import TosdError
 from ..version import __version__
-from .handlers import (
-    _bench,
-    _demo,
-    _pack,
-    _score,
-    _score_conventions,
-    _serve,
-    _track,
-    _trax,
-    _workspace,
-)
+from .handlers import _bench, _demo, _pack, _score, _score_conventions, _track, _trax, _workspace
 
 __all__ = ["main"]
 
@@ -140,6 +130,8 @@ def _add_track(sub: Subparsers) -> None:
 
 
 def _add_serve(sub: Subparsers) -> None:
+    from .handlers import _serve
+
     sv = sub.add_parser(
         "serve", help="a local web page: draw the box, watch it tracked, correct it, export"
     )
