@@ -162,6 +162,10 @@
     const body = {input: S.input, tracker: $("tracker").value, start: S.frame};
     if (S.job && S.job.input === S.input) body.after = S.job.id;
     if (S.drawn || !body.after) body.box = S.box;
+    else if (S.frame === S.job.last) {  // resume: from the frame after the last one tracked
+      body.start = S.frame + 1;
+      if (S.info.frames !== null && body.start >= S.info.frames) { say("that was the last frame"); return; }
+    }
     try {
       S.job = await post("/api/jobs", body);
       S.drawn = false;
