@@ -178,6 +178,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("out/lost-flag"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", nargs="?", const=LOST_WEIGHTS, type=Path, default=None)
+    ap.add_argument(
+        "--write-folds",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also write each fold's held-out model as DIR/fold<K>.json (for scripts/tune.py)",
+    )
     args = ap.parse_args(argv)
     try:
         return _main(args)
@@ -220,6 +227,10 @@ def _main(args: argparse.Namespace) -> int:
     print(_table(rows))
     print("\nper fold, the model's threshold: " + ", ".join(f"{m.threshold:.2f}" for m in models))
     cv_p, cv_r = _pr(all_flag, all_y)
+    if args.write_folds is not None:
+        for i, m in enumerate(models):
+            provenance = {"fold": i + 1, "trained_without": list(folds.groups[i])}
+            atomic_write_text(args.write_folds / f"fold{i + 1}.json", m.to_json(provenance))
     if args.write is not None:
         final = fit_nested(runs, list(folds.groups))
         cmd = "python scripts/train_lost_flag.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])

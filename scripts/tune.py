@@ -71,10 +71,11 @@ class Scores:
     fps: dict[str, float]
 
 
-def candidates(space_path: Path) -> dict[str, dict[str, Any]]:
-    """The candidates of a search-space file: name -> the keys it changes (the default first)."""
+def candidates(space_path: Path) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """The candidates of a search-space file: name -> the keys it changes (the default first),
+    and the ``[per_fold]`` ones (``{fold}`` in a string value: the fold scored, 1-based)."""
     data = _read_toml(space_path)
-    unknown = sorted(set(data) - {"search", "ablations"})
+    unknown = sorted(set(data) - {"search", "ablations", "per_fold"})
     if unknown:
         raise ConfigError(f"{space_path}: unknown tables: {', '.join(unknown)}")
     out: dict[str, dict[str, Any]] = {DEFAULT: {}}
@@ -87,12 +88,28 @@ def candidates(space_path: Path) -> dict[str, dict[str, Any]]:
         if not isinstance(keys, dict) or not keys:
             raise ConfigError(f"{space_path}: ablations.{name} must be a table of keys")
         out[name] = dict(keys)
-    for name, keys in out.items():  # every candidate a valid config, before anything runs
+    per_fold: dict[str, dict[str, Any]] = {}
+    for name, keys in data.get("per_fold", {}).items():
+        if not isinstance(keys, dict) or not keys:
+            raise ConfigError(f"{space_path}: per_fold.{name} must be a table of keys")
+        per_fold[name] = dict(keys)
+    checked = {**out, **{n: fold_keys(k, 1) for n, k in per_fold.items()}}
+    for name, keys in checked.items():  # every candidate a valid config, before anything runs
         check_types(TrackerConfig, keys, f"{space_path}: {name}")
         try:
             TrackerConfig(**check_types(TrackerConfig, keys, name))
         except TypeError as exc:
             raise ConfigError(f"{space_path}: {name}: {exc}") from None
+    return out, per_fold
+
+
+def fold_keys(keys: dict[str, Any], fold: int) -> dict[str, Any]:
+    """``keys`` with ``{fold}`` in string values replaced by ``fold``; paths made absolute."""
+    out = {}
+    for k, v in keys.items():
+        if isinstance(v, str) and "{fold}" in v:
+            v = str(Path(v.replace("{fold}", str(fold))).resolve())
+        out[k] = v
     return out
 
 
@@ -280,7 +297,7 @@ def _main(args: argparse.Namespace) -> int:
     folds = load_folds(args.folds, [s.name for s in seqs])  # a missing sequence: refused here
     wanted = set(folds.sequences)
     seqs = [s for s in seqs if s.name in wanted]
-    space = candidates(args.space)
+    space, per_fold = candidates(args.space)
     cfg_dir = (args.out / "configs").resolve()
     names = {}
     for c, keys in space.items():
@@ -304,6 +321,27 @@ def _main(args: argparse.Namespace) -> int:
         )
     results = bench_out / "results"
     table = {c: score_folder(results / tracker_folder(n), seqs) for c, n in names.items()}
+    for c, keys in per_fold.items():  # each fold run with the part trained without it
+        table[c] = Scores({}, {}, {})
+        for i, group in enumerate(folds.groups):
+            path = cfg_dir / f"{c}.fold{i + 1}.toml"
+            name = f"tosd:{path}"
+            part = [s for s in seqs if s.name in group]
+            if not args.no_run:
+                atomic_write_text(path, config_text(fold_keys(keys, i + 1), f"{c}, fold {i + 1}"))
+                run_benchmark(
+                    BenchConfig(
+                        kind="otb",
+                        data=args.data,
+                        trackers=(name,),
+                        out=bench_out,
+                        sequences=tuple(group),
+                        workers=args.workers,
+                    )
+                )
+            got = score_folder(results / tracker_folder(name), part)
+            table[c].sr.update(got.sr), table[c].pr.update(got.pr), table[c].fps.update(got.fps)
+        space[c] = keys
     peers = {PEER: score_folder(results / tracker_folder(PEER), seqs)}
     if args.peers is not None:
         for d in sorted(p for p in args.peers.iterdir() if p.is_dir()):

@@ -35,7 +35,7 @@ from .cues import CueFusion
 from .dcf import ScaleFilter, make_matcher
 from .describer import Describer, make_describer
 from .geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
-from .lost import LostModel, lost_signals
+from .lost import LOST_WEIGHTS, LostModel, lost_signals
 from .motion import MotionModel
 from .proposals import DenseMatcher, motion_prior
 from .redetect import Redetector
@@ -100,6 +100,7 @@ class _Target:
     matcher: Matcher
     redetector: Redetector
     scale: float = 1.0  # the box is ``scale`` times the first one
+    n_flagged: int = 0  # consecutive frames the lost model flagged
 
 
 def _new_target(
@@ -188,7 +189,9 @@ class Tracker:
         cfg = self.config
         self.segmenter = segmenter or make_segmenter(cfg)
         self.describer = make_describer(self.config)
-        self.lost_model = LostModel.load() if cfg.lost_flag == "learned" else None
+        self.lost_model = (
+            LostModel.load(cfg.lost_weights or LOST_WEIGHTS) if cfg.lost_flag == "learned" else None
+        )
         self._target: _Target | None = None
         self._busy = threading.Lock()
 
@@ -247,7 +250,8 @@ class Tracker:
         models = (t.colour, t.dense, t.cues)
         cand, centre = t.matcher.evaluate(crop, *models, prior), (pcx, pcy)
         # lost a while: the whole frame, a few tiles a frame, for a confident match
-        far = t.redetector.search(img, models, t.state.n_lost, t.scale, t.state.update_bar, cand)
+        lost_for = max(t.state.n_lost, t.n_flagged if self.config.lost_feedback else 0)
+        far = t.redetector.search(img, models, lost_for, t.scale, t.state.update_bar, cand)
         if far is not None:
             cand, centre = far
         conf, best = cand.confidence, cand.best
@@ -258,9 +262,12 @@ class Tracker:
         if held:
             return TrackResult(predicted, conf, True, predicted, signals=signals)
         flagged = self.lost_model is not None and self.lost_model.is_lost(signals)
+        t.n_flagged = t.n_flagged + 1 if flagged else 0
         if far is not None:
             t.motion.restart(cx, cy)
-        learns = t.state.learns(conf)
+        # a frame the lost model doubts teaches nothing (lost_feedback): a drifting tracker
+        # would otherwise learn the background it drifted onto
+        learns = t.state.learns(conf) and not (flagged and self.config.lost_feedback)
         t.scale = self._rescale(t, img, cx, cy, learns)
         t.motion.update(cx, cy, t.scale)
         box = t.geometry.box(cx, cy, t.scale)
