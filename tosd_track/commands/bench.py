@@ -82,6 +82,8 @@ class BenchConfig:
         stack: VOT: the stack whose experiments run (None: ``"vot2018/shortterm"``, the
             supervised baseline above; or one of :data:`~tosd_track.evaluation.experiments.STACKS`:
             ``vot2020/shortterm``, ``vot2022/longterm``...).
+        models: the folder of the learned OpenCV peers' model files (None: ``$TOSD_TRACK_MODELS``,
+            then the user config file; :mod:`tosd_track.peers.learned`); checked before any run.
 
     An option the stack's experiments do not take (``--init`` on ``vot2020/shortterm``,
     ``--convention vot`` on a one-pass kind...) is a :class:`ConfigError`, never ignored.
@@ -102,13 +104,14 @@ class BenchConfig:
     compare: Path | None = None
     init: str | None = None
     stack: str | None = None
+    models: Path | None = None
 
     def __post_init__(self) -> None:
         if not self.trackers:
             raise ConfigError("no trackers to run")
         folders: dict[str, str] = {}  # results folder -> the tracker that writes it
         for t in self.trackers:
-            validate_tracker_name(t)
+            validate_tracker_name(t, self.models)
             other = folders.setdefault(tracker_folder(t), t)
             if other == t and self.trackers.count(t) > 1:
                 raise ConfigError(f"trackers: {t!r} is given twice; give each tracker once")
@@ -249,9 +252,13 @@ def run_benchmark(
             exp.check(seq)
     name = cfg.gt.stem if cfg.gt else Path(cfg.data).name
     check_out_folder(cfg.out, stack, name)
+    models = None if cfg.models is None else str(Path(cfg.models).expanduser().absolute())
+    paths = (os.getcwd(),)  # where a py: tracker's module is found, in every worker and node
     with output_folder(cfg.out):
         tasks = [
-            Task(t, exp.prepare(s, cfg.out / "cache"), exp, cfg.out, r, exp.task_label)
+            Task(
+                t, exp.prepare(s, cfg.out / "cache"), exp, cfg.out, r, exp.task_label, models, paths
+            )
             for t in cfg.trackers
             for exp in stack.experiments
             for s in sequences

@@ -32,6 +32,8 @@ examples:
 #: OpenCV peers of the registry (tosd_track.peers.opencv.OPENCV_TRACKERS, which imports cv2 and
 #: the tracker: too slow for --help); tests/test_newcomer.py keeps the two equal
 _CV_PEERS = ("CSRT", "KCF", "MOSSE", "MedianFlow", "MIL")
+#: OpenCV's learned peers (tosd_track.peers.learned.LEARNED_TRACKERS; the same test keeps them)
+_CV_LEARNED = ("Nano", "Vit", "DaSiamRPN")
 
 #: --convention of score: VOT's two, then the one-pass conventions that fit the report
 #: (tosd_track.metrics.conventions; kept here so that --help imports no numpy)
@@ -59,9 +61,40 @@ def _trackers_help() -> str:
 
     tosd = ", ".join(f"tosd:{c}" for c in available_configs())
     cv = ", ".join(f"cv:{n}" for n in _CV_PEERS)
+    learned = ", ".join(f"cv:{n}" for n in _CV_LEARNED)
     return (
-        f"registry names: {tosd} (or tosd:path/to/config.toml); OpenCV peers {cv} "
-        "(default: tosd:fusion cv:CSRT)"
+        f"registry names: {tosd} (or tosd:path/to/config.toml); OpenCV peers {cv}; OpenCV's "
+        f"learned {learned} (model files: --models); your own py:package.module:factory"
+    )
+
+
+class _TrackersHelp(argparse.Action):
+    """``--trackers``/``--tracker``: its help ends with the installed entry points' names, read
+    (importlib.metadata, no plugin imported) only when the help is shown."""
+
+    _base = ""
+
+    @property
+    def help(self) -> str:
+        from ..registry import entry_point_names
+
+        names = entry_point_names()
+        return self._base + (f"; installed: {', '.join(names)}" if names else "")
+
+    @help.setter
+    def help(self, text: str) -> None:
+        self._base = text
+
+    def __call__(
+        self, parser: object, namespace: object, values: object, opt: object = None
+    ) -> None:
+        setattr(namespace, self.dest, values)
+
+
+def _models_help() -> str:
+    return (
+        "folder of the learned OpenCV peers' model files (default: $TOSD_TRACK_MODELS, then "
+        'models = "DIR" in $XDG_CONFIG_HOME/tosd-track/config.toml)'
     )
 
 
@@ -102,7 +135,14 @@ def _add_track(sub: Subparsers) -> None:
         help="initial box x,y,w,h in pixels (default: a sequence's first ground truth; "
         "required for a camera or a stream)",
     )
-    tr.add_argument("--config", default="fusion", help=_config_help())
+    tr.add_argument("--config", help=_config_help())
+    tr.add_argument(
+        "--tracker",
+        metavar="NAME",
+        action=_TrackersHelp,
+        help=f"track with this tracker instead of --config: {_trackers_help()}",
+    )
+    tr.add_argument("--models", metavar="DIR", help=_models_help())
     tr.add_argument("--out", default="out/track", help="output folder (default out/track)")
     tr.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames (any source)")
     tr.add_argument("--no-video", action="store_true", help="do not write the annotated video")
@@ -149,7 +189,14 @@ def _add_demo_trax_workspace(sub: Subparsers) -> None:
     de.set_defaults(func=_demo)
 
     tx = sub.add_parser("trax", help="serve the tracker over TraX (for the official VOT toolkit)")
-    tx.add_argument("--config", default="fusion", help=_config_help())
+    tx.add_argument("--config", help=_config_help())
+    tx.add_argument(
+        "--tracker",
+        metavar="NAME",
+        action=_TrackersHelp,
+        help=f"serve this tracker instead of --config: {_trackers_help()}",
+    )
+    tx.add_argument("--models", metavar="DIR", help=_models_help())
     tx.add_argument(
         "--timeout", type=float, help="seconds to wait for each client message (default 60)"
     )
@@ -225,7 +272,14 @@ def _add_bench(sub: Subparsers) -> None:
         help="supervised (vot) or one-pass, by dataset layout (otb, lasot, uav123...)",
     )
     be.add_argument("data", nargs="?", metavar="DATA", help="dataset folder in KIND's layout")
-    be.add_argument("--trackers", nargs="+", metavar="NAME", help=_trackers_help())
+    be.add_argument(
+        "--trackers",
+        nargs="+",
+        metavar="NAME",
+        action=_TrackersHelp,
+        help=f"{_trackers_help()} (default: tosd:fusion cv:CSRT)",
+    )
+    be.add_argument("--models", metavar="DIR", help=_models_help())
     be.add_argument(
         "--out",
         help="output folder (results, logs, report); default out/bench-KIND, with --stack NAME "

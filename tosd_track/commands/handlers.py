@@ -65,6 +65,7 @@ def _bench(args: argparse.Namespace) -> int:
         "compare": args.compare,
         "init": args.init,
         "stack": args.stack,
+        "models": args.models,
     }
     if args.config:
         cfg = BenchConfig.from_toml(args.config, **flags)
@@ -125,14 +126,28 @@ def _pack(args: argparse.Namespace) -> int:
     return 0
 
 
+def _one_tracker(args: argparse.Namespace) -> tuple[str, str | None]:
+    """``--config`` (default fusion) or ``--tracker``, not both: the config, the tracker name."""
+    if args.tracker is not None and args.config is not None:
+        raise ConfigError(
+            "give --config or --tracker, not both (--tracker tosd:NAME is --config NAME)"
+        )
+    if args.models is not None and args.tracker is None:
+        raise ConfigError("--models applies to --tracker cv:Nano, cv:Vit or cv:DaSiamRPN")
+    return args.config or "fusion", args.tracker
+
+
 def _track(args: argparse.Namespace) -> int:
     from .track import parse_box, track
 
+    config, tracker = _one_tracker(args)
     box = parse_box(args.box) if args.box else None
     res = track(
         args.input,
         box,
-        config=args.config,
+        config=config,
+        tracker=tracker,
+        models=args.models,
         out=args.out,
         video=not args.no_video,
         progress=not args.quiet,
@@ -174,7 +189,8 @@ def _demo(args: argparse.Namespace) -> int:
 def _trax(args: argparse.Namespace) -> int:
     from ..integrations.trax import serve
 
-    serve(args.config, timeout=args.timeout)
+    config, tracker = _one_tracker(args)
+    serve(config, timeout=args.timeout, tracker=tracker, models=args.models)
     return 0
 
 

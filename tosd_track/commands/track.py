@@ -215,8 +215,15 @@ def track(
     progress: bool = True,
     max_frames: int | None = None,
     force: bool = False,
+    tracker: str | None = None,
+    models: str | Path | None = None,
 ) -> TrackOutput:
     """Track the object in ``box`` (default: a sequence folder's first ground-truth box).
+
+    The tracker is ours with ``config``, or, with ``tracker``, any registry name
+    (:mod:`tosd_track.registry`: ``tosd:...``, ``cv:CSRT``, ``cv:Nano`` with its model files in
+    ``models``, ``py:package.module:factory``, an installed entry point's name), made and
+    checked before anything is written.
 
     ``source``: a video file, a folder of frames, an OTB/VOT sequence folder, a camera index
     (an int, or an all-digit string that is not an existing path) or a stream URL (``http://``,
@@ -236,10 +243,11 @@ def track(
         raise BoxError(f"{what}: a live source (camera or stream) needs --box x,y,w,h")
     if max_frames is not None and max_frames < 1:
         raise ConfigError(f"--max-frames {max_frames}: must be at least 1")
+    made = _make(config, tracker, models)
     inp = _source(source)
     inp.what = str(source)
     try:
-        return _track(inp, source, box, config, out, video, progress, max_frames, live, force)
+        return _track(inp, source, box, made, out, video, progress, max_frames, live, force)
     finally:
         if inp.close is not None:
             inp.close()
@@ -296,11 +304,22 @@ def _record(
     return tally
 
 
+def _make(
+    config: str | Path | TrackerConfig, tracker: str | None, models: str | Path | None
+) -> Any:
+    """Our tracker with ``config``, or the registry's ``tracker`` (checked: model files, names)."""
+    if tracker is None:
+        return Tracker(config)
+    from ..registry import make_tracker, validate_tracker_name
+
+    return make_tracker(validate_tracker_name(tracker, models), models)
+
+
 def _track(
     inp: _Input,
     source: str | Path | int,
     box: Box | None,
-    config: str | Path | TrackerConfig,
+    tracker: Any,
     out: str | Path,
     video: bool,
     progress: bool,
@@ -313,7 +332,6 @@ def _track(
             raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
         box = inp.box
     name, gt = inp.name, inp.gt
-    tracker = Tracker(config)
     # the outputs replace any earlier ones only once all of them are complete
     with _signals_stop() as stop, output_folder(out) as folder:
         csv_path, otb_path = folder / f"{name}.csv", folder / f"{name}.txt"
@@ -359,7 +377,7 @@ def _frame_message(inp: _Input, index: int, exc: FrameError) -> str:
 
 def _run(
     inp: _Input,
-    tracker: Tracker,
+    tracker: Any,
     box: Box,
     gt: NDArray[np.float64] | None,
     finals: list[Path],

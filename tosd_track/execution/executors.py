@@ -58,6 +58,8 @@ class Task:
     out: Path
     repetition: int = 1
     experiment: str = ""  # a stack's experiment, where the task runs one
+    models: str | None = None  # the learned peers' model folder (registry.make_tracker)
+    paths: tuple[str, ...] = ()  # folders a py: tracker's module is looked for in first
 
     @property
     def tracker_dir(self) -> Path:
@@ -110,7 +112,10 @@ def run_task(task: Task) -> TaskResult:
     t0 = time.perf_counter()
     try:
         run = task.protocol.run(
-            make_tracker(task.tracker), task.sequence, task.tracker_dir, task.repetition
+            make_tracker(task.tracker, task.models, task.paths or None),
+            task.sequence,
+            task.tracker_dir,
+            task.repetition,
         )
     except Exception as exc:  # a tracker's failure on one sequence must not stop the run
         return _failed(task, f"{type(exc).__name__}: {exc}", traceback.format_exc())

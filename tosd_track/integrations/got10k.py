@@ -12,6 +12,7 @@ them without a download (see the README's "Evaluate with the official toolkits")
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import cv2
@@ -40,9 +41,25 @@ def _to_bgr(image: Any) -> np.ndarray:
 class TOSDGot10k(_Got10kTracker):
     """got10k tracker interface: ``init(PIL image, box)``, ``update(PIL image) -> box``."""
 
-    def __init__(self, config: str | TrackerConfig = "fusion", name: str | None = None) -> None:
-        self._tracker = Tracker(config)
-        super().__init__(name=name or f"TOSD-{self._tracker.config.name}", is_deterministic=True)
+    """``tracker``: any registry name (:mod:`tosd_track.registry`; ``models``: the learned
+    peers' model folder) instead of our tracker with ``config``."""
+
+    def __init__(
+        self,
+        config: str | TrackerConfig = "fusion",
+        name: str | None = None,
+        tracker: str | None = None,
+        models: str | Path | None = None,
+    ) -> None:
+        if tracker is None:
+            self._tracker: Any = Tracker(config)
+            default = f"TOSD-{self._tracker.config.name}"
+        else:
+            from ..registry import make_tracker, validate_tracker_name
+
+            self._tracker = make_tracker(validate_tracker_name(tracker, models), models)
+            default = tracker.replace(":", "-").replace("/", "_")
+        super().__init__(name=name or default, is_deterministic=True)
 
     def init(self, image: Any, box: Any) -> None:
         self._tracker.init(_to_bgr(image), np.asarray(box, dtype=np.float64))

@@ -22,6 +22,7 @@ last ``update`` is :attr:`TrackerCV.last_result`.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,17 +39,34 @@ class TrackerCV:
     Args:
         config: a configuration name (``"fusion"``, ``"shape"``, ``"color"``), a TOML path or a
             :class:`~tosd_track.tracker.config.TrackerConfig`.
+        tracker: instead, any registry name (:mod:`tosd_track.registry`: ``"cv:Nano"``,
+            ``"py:package.module:factory"``...); ``models``: the learned peers' model folder.
     """
 
-    def __init__(self, config: str | Path | TrackerConfig = "fusion") -> None:
-        self.tracker = Tracker(config)
+    def __init__(
+        self,
+        config: str | Path | TrackerConfig = "fusion",
+        tracker: str | None = None,
+        models: str | Path | None = None,
+    ) -> None:
+        if tracker is None:
+            self.tracker: Any = Tracker(config)
+        else:
+            from ..registry import make_tracker, validate_tracker_name
+
+            self.tracker = make_tracker(validate_tracker_name(tracker, models), models)
         #: the :class:`~tosd_track.tracker.tosd_tracker.TrackResult` of the last :meth:`update`
         self.last_result: TrackResult | None = None
 
     @classmethod
-    def create(cls, config: str | Path | TrackerConfig = "fusion") -> TrackerCV:
+    def create(
+        cls,
+        config: str | Path | TrackerConfig = "fusion",
+        tracker: str | None = None,
+        models: str | Path | None = None,
+    ) -> TrackerCV:
         """A new tracker, as ``cv2.TrackerCSRT.create()`` makes one."""
-        return cls(config)
+        return cls(config, tracker, models)
 
     def init(
         self,

@@ -3,7 +3,8 @@
     python -m tosd_track.integrations.trax        # or: tosd-track trax --config fusion
 
 The configuration comes from ``--config`` or the ``TOSD_TRACK_CONFIG`` environment variable
-(default ``fusion``). The server accepts rectangles, polygons and masks (a polygon or a mask is
+(default ``fusion``); ``--tracker NAME`` (or ``TOSD_TRACK_TRACKER``) serves any registry name
+instead (``cv:Nano --models DIR``, ``py:package.module:factory``, an entry point's name). The server accepts rectangles, polygons and masks (a polygon or a mask is
 converted to its bounding rectangle as the VOT toolkit converts regions for rectangle trackers,
 so a mask-initialised session starts from the box a rectangle-only one would)
 and image paths. A client that initialises with a mask (vot-toolkit 0.7.4 on mask ground truth,
@@ -184,7 +185,7 @@ def _client_error(exc: Exception) -> TraxError:
     return TraxError(f"the TraX client broke the protocol: {reason}")
 
 
-def _session(trax: Any, server: Any, tracker: Tracker, watchdog: _Watchdog) -> None:
+def _session(trax: Any, server: Any, tracker: Any, watchdog: _Watchdog) -> None:
     """Answer requests until the client quits; a bad request raises a TosdError."""
     as_mask = False
     while True:
@@ -214,11 +215,18 @@ def _session(trax: Any, server: Any, tracker: Tracker, watchdog: _Watchdog) -> N
                 raise TraxError(f"cannot answer the TraX client: {exc}") from None
 
 
-def serve(config: str | TrackerConfig = "fusion", timeout: float | None = None) -> None:
+def serve(
+    config: str | TrackerConfig = "fusion",
+    timeout: float | None = None,
+    tracker: str | None = None,
+    models: str | Path | None = None,
+) -> None:
     """Serve one TraX session until the client quits; a failed session raises a TosdError.
 
     ``timeout`` bounds each wait for the client (seconds; default ``TOSD_TRACK_TRAX_TIMEOUT`` or
-    60); past it the process prints one line and exits with status 2.
+    60); past it the process prints one line and exits with status 2. ``tracker``: serve a
+    registry name (:mod:`tosd_track.registry`; ``models``: the learned peers' model folder)
+    instead of our tracker with ``config``; it is made, and checked, before the session starts.
     """
     try:
         import trax
@@ -229,7 +237,12 @@ def serve(config: str | TrackerConfig = "fusion", timeout: float | None = None) 
     import cv2
 
     seconds = _timeout(timeout)
-    tracker = Tracker(config)
+    if tracker is None:
+        made: Any = Tracker(config)
+    else:
+        from ..registry import make_tracker, validate_tracker_name
+
+        made = make_tracker(validate_tracker_name(tracker, models), models)
     # stderr carries the one line that says why a session ended; OpenCV's own notes stay out
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
     watchdog = _Watchdog(seconds)
@@ -248,7 +261,7 @@ def serve(config: str | TrackerConfig = "fusion", timeout: float | None = None) 
             raise TraxError(f"cannot start the TraX session: {exc}") from None
     reason: str | None = None
     try:
-        _session(trax, server, tracker, watchdog)
+        _session(trax, server, made, watchdog)
     except BaseException as exc:  # the client hears why before the error goes on
         reason = str(exc) or type(exc).__name__
         raise
@@ -261,13 +274,16 @@ def serve(config: str | TrackerConfig = "fusion", timeout: float | None = None) 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m tosd_track.integrations.trax [--config NAME] [--timeout S]``."""
+    """``python -m tosd_track.integrations.trax [--config NAME | --tracker NAME] [--models DIR]
+    [--timeout S]`` (``--tracker`` defaults to ``$TOSD_TRACK_TRACKER``)."""
     ap = argparse.ArgumentParser(prog="python -m tosd_track.integrations.trax")
     ap.add_argument("--config", default=os.environ.get("TOSD_TRACK_CONFIG", "fusion"))
+    ap.add_argument("--tracker", default=os.environ.get("TOSD_TRACK_TRACKER") or None)
+    ap.add_argument("--models", help="the learned OpenCV peers' model folder")
     ap.add_argument("--timeout", type=float, help=f"seconds to wait for the client ({TIMEOUT_ENV})")
     args = ap.parse_args(argv)
     try:
-        serve(args.config, timeout=args.timeout)
+        serve(args.config, timeout=args.timeout, tracker=args.tracker, models=args.models)
     except TosdError as exc:
         print(f"tosd-track: error: {exc}", file=sys.stderr)
         return 2
