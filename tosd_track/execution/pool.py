@@ -39,6 +39,8 @@ R = TypeVar("R")
 
 #: seconds between a worker's checks that its parent is alive
 PARENT_POLL_S = 0.2
+#: seconds the parent waits for a worker's message before it checks for a signal again
+WAKE_S = 0.25
 #: seconds a worker gets to exit on SIGTERM before it is killed
 STOP_GRACE_S = 1.0
 #: seconds a Ray cluster may have no CPU (every node with one died or left) before the run
@@ -180,7 +182,11 @@ class WorkerPool(Generic[T, R]):
                 give(i)
             while any(s.item is not None for s in slots):
                 busy = [s for s in slots if s.item is not None]
-                ready = set(wait([s.conn for s in busy] + [s.process.sentinel for s in busy]))
+                # a bounded wait: a Ctrl-C that another thread of this process took (OpenCV's,
+                # BLAS's) is acted on within WAKE_S even while every worker hangs in a task
+                ready = set(
+                    wait([s.conn for s in busy] + [s.process.sentinel for s in busy], WAKE_S)
+                )
                 for i, s in enumerate(slots):
                     if s.item is None or not (s.conn in ready or s.process.sentinel in ready):
                         continue
