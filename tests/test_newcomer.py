@@ -87,10 +87,12 @@ def test_top_level_help_is_plain_text_with_examples() -> None:
 
 
 def test_help_lists_the_trackers_and_configurations() -> None:
-    from tosd_track.commands.cli import _CV_PEERS
+    from tosd_track.commands.cli import _CV_LEARNED, _CV_PEERS
+    from tosd_track.peers.learned import LEARNED_TRACKERS
     from tosd_track.peers.opencv import OPENCV_TRACKERS
 
     assert _CV_PEERS == OPENCV_TRACKERS  # the CLI's copy, kept to spare --help importing cv2
+    assert _CV_LEARNED == LEARNED_TRACKERS
     bench = cli("bench", "--help").stdout
     for name in known_trackers():
         assert name in bench, name

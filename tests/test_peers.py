@@ -375,3 +375,56 @@ def test_ctrl_c_stops_a_bench_whose_plugin_hangs_in_update(plugins: Path, tmp_pa
     _, err = proc.communicate(timeout=60)
     assert time.monotonic() - t0 < STOP_BOUND_S and proc.returncode == 130, err
     assert "Traceback" not in err and not list((tmp_path / "b/results").rglob("*.txt"))
+
+
+def test_trax_serves_a_registry_name(plugins: Path, tmp_path: Path) -> None:
+    pytest.importorskip("trax")
+    from trax.client import Client
+    from trax.image import FileImage
+    from trax.region import Rectangle
+
+    for i in range(2):
+        cv2.imwrite(str(tmp_path / f"{i}.png"), _frames(2)[i])
+    proc = subprocess.Popen(
+        [*EXE, "trax", "--tracker", "py:tplug:box", "--timeout", "60"],
+        cwd=plugins,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdin is not None and proc.stdout is not None and proc.stderr is not None
+    try:
+        client = Client(
+            stream=(proc.stdin.fileno(), proc.stdout.fileno()),
+            timeout=60,
+            log=str(tmp_path / "client.log"),
+        )
+        first = FileImage.create(str(tmp_path / "0.png"))
+        client.initialize({"color": first}, [(Rectangle.create(10, 10, 8, 6), {})], {})
+        state, _ = client.frame({"color": FileImage.create(str(tmp_path / "1.png"))}, {}, [])
+        assert state[0][0].bounds() == (11, 10, 8, 6)
+        client.quit()
+        assert proc.wait(timeout=60) == 0
+    finally:
+        proc.kill()
+        proc.wait()
+    bad = _cli("trax", "--tracker", "cv:Nano", "--models", str(tmp_path), cwd=tmp_path)
+    assert "cv:Nano needs nanotrack_backbone_sim.onnx" in _one_line_error(bad)
+
+
+def test_the_python_adapters_take_registry_names(
+    plugins: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tosd_track import TrackerCV
+
+    monkeypatch.chdir(plugins)  # a py: module is found in the current folder
+    frames = _frames(3)
+    cv = TrackerCV.create(tracker="py:tplug:opencv")
+    cv.init(frames[0], (10, 10, 8, 6))
+    assert cv.update(frames[1]) == (True, (11, 10, 8, 6)) and cv.update(frames[2])[0] is False
+    pytest.importorskip("got10k")
+    from tosd_track.integrations.got10k import TOSDGot10k
+
+    g = TOSDGot10k(tracker="py:tplug:box")
+    g.init(frames[0][:, :, ::-1], [10, 10, 8, 6])  # got10k hands RGB arrays or PIL images
+    assert g.name == "py-tplug-box" and list(g.update(frames[1])) == [11, 10, 8, 6]
