@@ -170,7 +170,8 @@ def test_help_lists_entry_points_without_importing_them(plugins: Path) -> None:
     assert out.returncode == 0, out.stderr
     assert "installed: acme:broken, acme:fast" in out.stdout and "cv:Nano" in out.stdout
     imported = {line.split("|")[-1].strip() for line in out.stderr.splitlines() if "|" in line}
-    assert not {"tplug", "tbroken", "cv2", "numpy", "tosd_track.peers"} & imported
+    heavy = {"tplug", "tbroken", "cv2", "numpy", "tosd_track.peers", "importlib.metadata"}
+    assert not heavy & imported, heavy & imported
 
 
 def test_bench_records_bad_plugins_as_failed_and_the_others_go_on(

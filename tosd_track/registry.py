@@ -29,6 +29,7 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "entry_point_names",
     "known_trackers",
+    "listed_entry_point_names",
     "make_tracker",
     "validate_tracker_name",
 ]
@@ -54,6 +55,42 @@ def _clashes(name: str) -> bool:
 def entry_point_names() -> list[str]:
     """The trackers installed packages declare (sorted), those with a built-in prefix left out."""
     return sorted(n for n in _entry_points() if not _clashes(n))
+
+
+def listed_entry_point_names() -> list[str]:
+    """:func:`entry_point_names` as ``--help`` lists them: read from the ``entry_points.txt`` of
+    the ``*.dist-info`` and ``*.egg-info`` folders on ``sys.path``, without importlib.metadata
+    (whose import alone costs ``--help`` a tenth of a second)."""
+    import sys
+
+    names: set[str] = set()
+    for folder in sys.path:
+        try:
+            entries = [e for e in os.scandir(folder or ".") if e.name.endswith(_INFO)]
+        except OSError:
+            continue
+        for entry in entries:
+            try:
+                text = Path(entry.path, "entry_points.txt").read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError):
+                continue
+            names.update(_group_names(text))
+    return sorted(n for n in names if not _clashes(n))
+
+
+_INFO = (".dist-info", ".egg-info")
+
+
+def _group_names(text: str) -> list[str]:
+    """The names in the ``[tosd_track.trackers]`` section of an ``entry_points.txt``."""
+    found, inside = [], False
+    for raw in text.splitlines():
+        line = raw.strip()
+        if line.startswith("["):
+            inside = line == f"[{ENTRY_POINT_GROUP}]"
+        elif inside and "=" in line and not line.startswith(("#", ";")):
+            found.append(line.partition("=")[0].strip())
+    return found
 
 
 def known_trackers() -> list[str]:

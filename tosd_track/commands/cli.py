@@ -73,12 +73,15 @@ class _TrackersHelp(argparse.Action):
     (importlib.metadata, no plugin imported) only when the help is shown."""
 
     _base = ""
+    _names: list[str] | None = None
 
     @property
     def help(self) -> str:
-        from ..registry import entry_point_names
+        if self._names is None:  # argparse reads the help more than once
+            from ..registry import listed_entry_point_names
 
-        names = entry_point_names()
+            self._names = listed_entry_point_names()
+        names = self._names
         return self._base + (f"; installed: {', '.join(names)}" if names else "")
 
     @help.setter
