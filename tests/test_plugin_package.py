@@ -1,5 +1,5 @@
 """``examples/my_tracker``, installed as a user would install a plugin, runs through ``bench`` by
-its entry point's name and as ``py:my_tracker:make``, with the same result files from 1 worker,
+its entry point's name and as ``py:`` names, with the same result files from 1 worker,
 2 workers and a Ray instance (issue 25)."""
 
 from __future__ import annotations
@@ -15,7 +15,9 @@ import pytest
 
 from .conftest import EXE, REPO, write_otb_sequence
 
-TRACKERS = ("my:template", "py:my_tracker:make")
+#: the entry point, the installed module by its py: name, and a copy of it found only in the
+#: folder bench starts in (as the workers and the Ray node find it: the task carries that folder)
+TRACKERS = ("my:template", "py:my_tracker:make", "py:mine:make")
 
 
 def _dataset(root: Path) -> Path:
@@ -92,12 +94,15 @@ def test_the_example_plugin_gives_the_same_results_on_every_executor(
 ) -> None:
     pytest.importorskip("ray")
     data = _dataset(tmp_path / "ds")
+    shutil.copy(installed / "my_tracker/__init__.py", tmp_path / "mine.py")
     one = _bench(installed, data, tmp_path / "one", "--workers", "1")
     assert one.returncode == 0, one.stderr
-    assert "my:template" in one.stdout and "py:my_tracker:make" in one.stdout
+    assert all(t in one.stdout for t in TRACKERS), one.stdout
     first = _results(tmp_path / "one")
     # the entry point and the py: name are the same code: the same boxes
-    assert first["my-template/Left.txt"] == first["py-my_tracker-make/Left.txt"]
+    for s in ("Left", "Right"):
+        assert first[f"my-template/{s}.txt"] == first[f"py-my_tracker-make/{s}.txt"]
+        assert first[f"my-template/{s}.txt"] == first[f"py-mine-make/{s}.txt"]
     left = np.loadtxt(tmp_path / "one/results/my-template/Left.txt", delimiter=",")
     assert np.abs(left[:, 0] - (40 - 2 * np.arange(12))).max() <= 1  # it follows the square
     for name, extra in (("two", ("--workers", "2")), ("ray", ("--executor", "ray", "--ray-address", "local"))):  # fmt: skip
