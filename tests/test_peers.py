@@ -193,37 +193,35 @@ def test_bench_records_bad_plugins_as_failed_and_the_others_go_on(
     assert "not finite" in text and "the plugin is broken" in text and "no init()" in text
 
 
-def _one_line_error(out: subprocess.CompletedProcess[str]) -> str:
-    assert out.returncode == 2, (out.returncode, out.stderr)
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+def _main_error(args: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """``tosd-track ARGS`` in this process: exit 2 and the one line it printed."""
+    from tosd_track.commands.cli import main
+
+    capsys.readouterr()
+    assert main(args) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
     return lines[0]
 
 
-def _cli(
-    *args: str, cwd: Path, env: dict[str, str] | None = None
-) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*EXE, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=300
-    )
-
-
 def test_track_takes_any_registry_name(
-    plugins: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    plugins: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    boxes = np.array([[10 + i, 8, 8, 6] for i in range(4)], float)
-    seq = write_otb_sequence(tmp_path / "ds", "Mini", boxes)
-    out = _cli("track", str(seq), "--tracker", "py:tplug:box", "--out", str(tmp_path / "o"),
-               "--no-video", "--quiet", cwd=plugins)  # fmt: skip
-    assert out.returncode == 0, out.stderr
-    assert (tmp_path / "o/Mini.txt").read_text().splitlines()[1] == "11.0000,8.0000,8.0000,6.0000"
-    bad = _cli("track", str(seq), "--tracker", "py:tbroken:make", "--out", str(tmp_path / "x"),
-               cwd=plugins)  # fmt: skip
-    assert "the plugin is broken" in _one_line_error(bad) and not (tmp_path / "x").exists()
     from tosd_track.commands.cli import main
 
-    assert main(["track", str(seq), "--tracker", "cv:KCF", "--config", "color"]) == 2
-    assert "not both" in capsys.readouterr().err
+    boxes = np.array([[10 + i, 8, 8, 6] for i in range(4)], float)
+    seq = write_otb_sequence(tmp_path / "ds", "Mini", boxes)
+    monkeypatch.chdir(plugins)  # a py: module is found in the current folder
+    o = tmp_path / "o"
+    assert main(["track", str(seq), "--tracker", "py:tplug:box", "--out", str(o), "--no-video", "--quiet"]) == 0  # fmt: skip
+    assert (o / "Mini.txt").read_text().splitlines()[1] == "11.0000,8.0000,8.0000,6.0000"
+    bad = ["track", str(seq), "--tracker", "py:tbroken:make", "--out", str(tmp_path / "x")]
+    assert "the plugin is broken" in _main_error(bad, capsys) and not (tmp_path / "x").exists()
+    both = ["track", str(seq), "--tracker", "cv:KCF", "--config", "color"]
+    assert "not both" in _main_error(both, capsys)
 
 
 # -- OpenCV's learned peers ------------------------------------------------------------------
@@ -333,15 +331,17 @@ def test_nano_runs_as_opencv_does_and_its_score_is_the_trackers_own(nano: Path) 
         assert res.score == pytest.approx(raw.getTrackingScore(), abs=0) and 0 < res.score <= 1
 
 
-def test_bench_refuses_missing_models_before_any_run(tmp_path: Path) -> None:
+def test_bench_refuses_missing_models_before_any_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     boxes = np.array([[10 + i, 8, 8, 6] for i in range(4)], float)
     write_otb_sequence(tmp_path / "ds", "Mini", boxes)
-    env = {**os.environ, "XDG_CONFIG_HOME": str(tmp_path / "cfg")}
-    env.pop("TOSD_TRACK_MODELS", None)
-    out = _cli("bench", "otb", str(tmp_path / "ds"), "--trackers", "cv:KCF", "cv:Nano",
-               "--models", str(tmp_path / "none"), "--out", str(tmp_path / "b"), cwd=tmp_path,
-               env=env)  # fmt: skip
-    assert _one_line_error(out).startswith("tosd-track: error: cv:Nano needs nanotrack_backbone")
+    _no_user_models(monkeypatch, tmp_path / "cfg")
+    args = ["bench", "otb", str(tmp_path / "ds"), "--trackers", "cv:KCF", "cv:Nano", "--models",
+            str(tmp_path / "none"), "--out", str(tmp_path / "b")]  # fmt: skip
+    assert _main_error(args, capsys).startswith(
+        "tosd-track: error: cv:Nano needs nanotrack_backbone"
+    )
     assert not (tmp_path / "b").exists()
 
 
@@ -378,7 +378,9 @@ def test_ctrl_c_stops_a_bench_whose_plugin_hangs_in_update(plugins: Path, tmp_pa
     assert "Traceback" not in err and not list((tmp_path / "b/results").rglob("*.txt"))
 
 
-def test_trax_serves_a_registry_name(plugins: Path, tmp_path: Path) -> None:
+def test_trax_serves_a_registry_name(
+    plugins: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("trax")
     from trax.client import Client
     from trax.image import FileImage
@@ -409,8 +411,8 @@ def test_trax_serves_a_registry_name(plugins: Path, tmp_path: Path) -> None:
     finally:
         proc.kill()
         proc.wait()
-    bad = _cli("trax", "--tracker", "cv:Nano", "--models", str(tmp_path), cwd=tmp_path)
-    assert "cv:Nano needs nanotrack_backbone_sim.onnx" in _one_line_error(bad)
+    bad = ["trax", "--tracker", "cv:Nano", "--models", str(tmp_path)]
+    assert "cv:Nano needs nanotrack_backbone_sim.onnx" in _main_error(bad, capsys)
 
 
 def test_the_python_adapters_take_registry_names(
