@@ -70,7 +70,7 @@ def _trackers_help() -> str:
 
 class _TrackersHelp(argparse.Action):
     """``--trackers``/``--tracker``: its help ends with the installed entry points' names, read
-    (importlib.metadata, no plugin imported) only when the help is shown."""
+    from the packages' ``entry_points.txt`` (no plugin imported) only when the help is shown."""
 
     _base = ""
     _names: list[str] | None = None

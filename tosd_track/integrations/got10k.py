@@ -39,10 +39,11 @@ def _to_bgr(image: Any) -> np.ndarray:
 
 
 class TOSDGot10k(_Got10kTracker):
-    """got10k tracker interface: ``init(PIL image, box)``, ``update(PIL image) -> box``."""
+    """got10k tracker interface: ``init(PIL image, box)``, ``update(PIL image) -> box``.
 
-    """``tracker``: any registry name (:mod:`tosd_track.registry`; ``models``: the learned
-    peers' model folder) instead of our tracker with ``config``."""
+    ``tracker``: any registry name (:mod:`tosd_track.registry`; ``models``: the learned peers'
+    model folder) instead of our tracker with ``config``.
+    """
 
     def __init__(
         self,
