@@ -248,9 +248,16 @@ def track(
     max_frames: int | None = None,
     force: bool = False,
     start: int = 0,
+    tracker: str | None = None,
+    models: str | Path | None = None,
 ) -> TrackOutput:
     """Track the object in ``box`` from frame ``start`` (0-based; default box: a sequence
     folder's ground truth there).
+
+    The tracker is ours with ``config``, or, with ``tracker``, any registry name
+    (:mod:`tosd_track.registry`: ``tosd:...``, ``cv:CSRT``, ``cv:Nano`` with its model files in
+    ``models``, ``py:package.module:factory``, an installed entry point's name), made and
+    checked before anything is written.
 
     ``source``: a video file, a folder of frames, an OTB/VOT sequence folder, a camera index
     (an int, or an all-digit string that is not an existing path) or a stream URL (``http://``,
@@ -273,14 +280,13 @@ def track(
         raise ConfigError(f"--max-frames {max_frames}: must be at least 1")
     if start < 0:
         raise ConfigError(f"--start {start}: must be at least 0")
+    made = _make(config, tracker, models)
     inp = open_input(source)
     inp.what = str(source)
     try:
         if inp.total is not None and start >= inp.total:
             raise ConfigError(f"--start {start}: {source} has {inp.total} frames")
-        return _track(
-            inp, source, box, config, out, video, progress, max_frames, live, force, start
-        )
+        return _track(inp, source, box, made, out, video, progress, max_frames, live, force, start)
     finally:
         if inp.close is not None:
             inp.close()
@@ -335,11 +341,22 @@ def _record(
     return tally
 
 
+def _make(
+    config: str | Path | TrackerConfig, tracker: str | None, models: str | Path | None
+) -> Any:
+    """Our tracker with ``config``, or the registry's ``tracker`` (checked: model files, names)."""
+    if tracker is None:
+        return Tracker(config)
+    from ..registry import make_tracker, validate_tracker_name
+
+    return make_tracker(validate_tracker_name(tracker, models), models)
+
+
 def _track(
     inp: TrackInput,
     source: str | Path | int,
     box: Box | None,
-    config: str | Path | TrackerConfig,
+    tracker: Any,
     out: str | Path,
     video: bool,
     progress: bool,
@@ -353,7 +370,6 @@ def _track(
         if box is None:
             raise BoxError(f"{source}: give the initial box with --box x,y,w,h")
     name, gt = inp.name, inp.gt
-    tracker = Tracker(config)
     # the outputs replace any earlier ones only once all of them are complete
     with _signals_stop() as stop, output_folder(out) as folder:
         csv_path, otb_path = folder / f"{name}.csv", folder / f"{name}.txt"
@@ -401,7 +417,7 @@ def _frame_message(inp: TrackInput, index: int, exc: FrameError) -> str:
 
 def _run(
     inp: TrackInput,
-    tracker: Tracker,
+    tracker: Any,
     box: Box,
     gt: NDArray[np.float64] | None,
     finals: list[Path],
