@@ -4,15 +4,16 @@
     python scripts/train_lost_flag.py ../shared/data/otb --write          # ... and ship it
 
 Runs the default tracker (its boxes do not depend on the flag) once over every sequence of the
-folds (``configs/bench/folds.toml``; ``--workers`` processes, one thread each), recording each
+folds (``configs/tune/folds.toml``; ``--workers`` processes, one thread each), recording each
 frame's signals (:data:`tosd_track.tracker.lost.SIGNALS`), the hysteresis's flag and the IoU
 with the truth (cached under ``--out``). The label is "IoU is 0"; frames with an unknown truth
 are left out. For each fold a model is fitted on the other folds and applied to the fold: the
 pooled held-out precision and recall are the figures that count, printed beside the
 hysteresis's alone. The model is an L2-regularised logistic regression; its threshold is the
 one with the best F0.5 on the data it is fitted on (a flag a user can trust: precision weighs
-twice recall), and its regularisation (:data:`L2_CHOICES`) is chosen by an inner
-leave-one-fold-out on the training folds only (nested cross-validation, the same F0.5).
+twice recall), and its regularisation (:data:`L2_CHOICES`), or no model at all (threshold 1:
+the hysteresis alone), is chosen by an inner leave-one-fold-out on the training folds only
+(nested cross-validation, the same F0.5).
 ``--write`` does the same choice on every fold, fits the model on all of them and writes
 ``tosd_track/weights/lost_flag.json`` with the cross-validated figures in its provenance.
 """
@@ -117,30 +118,33 @@ def _flags(model: LostModel, run: dict[str, NDArray[np.float64]]) -> NDArray[np.
 def fit_nested(
     runs: dict[str, dict[str, NDArray[np.float64]]], groups: list[tuple[str, ...]]
 ) -> LostModel:
-    """A model fitted on ``groups``' sequences, its L2 chosen by leave-one-group-out on them."""
+    """A model fitted on ``groups``' sequences, its L2 chosen by leave-one-group-out on them;
+    switched off (threshold 1: the hysteresis alone) where that scores better there."""
     y = {n: runs[n]["iou"] <= 0 for g in groups for n in g}
-    best: tuple[float, float] | None = None
+    truth = np.concatenate([y[n] for g in groups for n in g])
+    # the hysteresis alone is the first choice: the model must beat it to be used
+    held = np.concatenate([runs[n]["held"] > 0 for g in groups for n in g])
+    best: tuple[float, float | None] = (_fbeta(held, truth), None)
     for l2 in L2_CHOICES:
-        flag, truth = [], []
-        for i, held in enumerate(groups):
+        flag = []
+        for i, part in enumerate(groups):
             train = [n for j, g in enumerate(groups) if j != i for n in g]
             m = fit(
                 np.concatenate([runs[n]["x"] for n in train]),
                 np.concatenate([y[n] for n in train]),
                 l2,
             )
-            flag += [_flags(m, runs[n]) for n in held]
-            truth += [y[n] for n in held]
-        score = _fbeta(np.concatenate(flag), np.concatenate(truth))
-        if best is None or score > best[0] + 1e-12:
+            flag += [_flags(m, runs[n]) for n in part]
+        score = _fbeta(np.concatenate(flag), truth)
+        if score > best[0] + 1e-12:
             best = (score, l2)
-    assert best is not None
     names = [n for g in groups for n in g]
-    return fit(
+    model = fit(
         np.concatenate([runs[n]["x"] for n in names]),
         np.concatenate([y[n] for n in names]),
-        best[1],
+        best[1] if best[1] is not None else L2_CHOICES[0],
     )
+    return model if best[1] is not None else dataclasses.replace(model, threshold=1.0)
 
 
 def _pr(flag: NDArray[np.bool_], y: NDArray[np.bool_]) -> tuple[float, float]:
@@ -174,7 +178,7 @@ def _table(rows: list[tuple[str, NDArray[np.bool_], NDArray[np.bool_], NDArray[n
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", type=Path)
-    ap.add_argument("--folds", type=Path, default=ROOT / "configs/bench/folds.toml")
+    ap.add_argument("--folds", type=Path, default=ROOT / "configs/tune/folds.toml")
     ap.add_argument("--out", type=Path, default=Path("out/lost-flag"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", nargs="?", const=LOST_WEIGHTS, type=Path, default=None)

@@ -4,9 +4,9 @@
     python scripts/tune.py ../shared/data/otb --write out/tuned.toml  # ... and write the choice
     python scripts/tune.py ../shared/data/otb --make-folds 5          # write the fold file once
 
-Every candidate of the search space (``configs/bench/tune-space.toml``: the default, each key
+Every candidate of the search space (``configs/tune/space.toml``: the default, each key
 of ``[search]`` at each of its values, each ``[ablations]`` entry) runs once on every sequence
-of the folds (``configs/bench/folds.toml``) through ``tosd-track bench`` (its workers, its
+of the folds (``configs/tune/folds.toml``) through ``tosd-track bench`` (its workers, its
 resumable results under ``--out``), beside ``cv:CSRT``; the peers' published results
 (``--peers``) are scored with the same scorer. Then
 :func:`tosd_track.evaluation.crossval.cross_validate` chooses, for each fold, the candidate
@@ -71,36 +71,69 @@ class Scores:
     fps: dict[str, float]
 
 
-def candidates(space_path: Path) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
-    """The candidates of a search-space file: name -> the keys it changes (the default first),
-    and the ``[per_fold]`` ones (``{fold}`` in a string value: the fold scored, 1-based)."""
-    data = _read_toml(space_path)
-    unknown = sorted(set(data) - {"search", "ablations", "per_fold"})
-    if unknown:
-        raise ConfigError(f"{space_path}: unknown tables: {', '.join(unknown)}")
-    out: dict[str, dict[str, Any]] = {DEFAULT: {}}
-    for key, values in data.get("search", {}).items():
-        if not isinstance(values, list) or not values:
-            raise ConfigError(f"{space_path}: search.{key} must be a list of values")
-        for v in values:
-            out[f"{key}={v}"] = {key: v}
-    for name, keys in data.get("ablations", {}).items():
-        if not isinstance(keys, dict) or not keys:
-            raise ConfigError(f"{space_path}: ablations.{name} must be a table of keys")
-        out[name] = dict(keys)
-    per_fold: dict[str, dict[str, Any]] = {}
-    for name, keys in data.get("per_fold", {}).items():
-        if not isinstance(keys, dict) or not keys:
-            raise ConfigError(f"{space_path}: per_fold.{name} must be a table of keys")
-        per_fold[name] = dict(keys)
-    checked = {**out, **{n: fold_keys(k, 1) for n, k in per_fold.items()}}
-    for name, keys in checked.items():  # every candidate a valid config, before anything runs
-        check_types(TrackerConfig, keys, f"{space_path}: {name}")
-        try:
-            TrackerConfig(**check_types(TrackerConfig, keys, name))
-        except TypeError as exc:
-            raise ConfigError(f"{space_path}: {name}: {exc}") from None
-    return out, per_fold
+@dataclass(frozen=True)
+class Space:
+    """The candidates of one or more search-space files.
+
+    Attributes:
+        keys: candidate name -> every key it sets (its file's ``base`` included), the default
+            first.
+        per_fold: the ``[per_fold]`` candidates (``{fold}`` in a string value: the fold scored).
+        effects: ``(base candidate, key, candidates varying it)``, for the key-effect table.
+        ablations: the ``[ablations]`` candidates.
+    """
+
+    keys: dict[str, dict[str, Any]]
+    per_fold: dict[str, dict[str, Any]]
+    effects: list[tuple[str, str, list[str]]]
+    ablations: list[str]
+
+
+def _name(keys: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in keys.items()) if keys else DEFAULT
+
+
+def candidates(space_paths: list[Path]) -> Space:
+    """The candidates of search-space files. Each file may set ``base`` (a table of keys: a
+    later round, centred on an earlier round's choice); its ``[search]`` keys are then varied
+    one at a time around that base, and the base itself is a candidate."""
+    space = Space({DEFAULT: {}}, {}, [], [])
+    for space_path in space_paths:
+        data = _read_toml(space_path)
+        unknown = sorted(set(data) - {"base", "search", "ablations", "per_fold"})
+        if unknown:
+            raise ConfigError(f"{space_path}: unknown tables: {', '.join(unknown)}")
+        base = data.get("base", {})
+        if not isinstance(base, dict):
+            raise ConfigError(f"{space_path}: base must be a table of keys")
+        base_name = _name(base)
+        space.keys.setdefault(base_name, dict(base))
+        prefix = "" if not base else f"{base_name}, "
+        for key, values in data.get("search", {}).items():
+            if not isinstance(values, list) or not values:
+                raise ConfigError(f"{space_path}: search.{key} must be a list of values")
+            names = []
+            for v in values:
+                names.append(f"{prefix}{key}={v}")
+                space.keys[names[-1]] = {**base, key: v}
+            space.effects.append((base_name, key, names))
+        for table in ("ablations", "per_fold"):
+            for name, keys in data.get(table, {}).items():
+                if not isinstance(keys, dict) or not keys:
+                    raise ConfigError(f"{space_path}: {table}.{name} must be a table of keys")
+                if table == "ablations":
+                    space.keys[prefix + name] = {**base, **keys}
+                    space.ablations.append(prefix + name)
+                else:
+                    space.per_fold[prefix + name] = {**base, **keys}
+        checked = {**space.keys, **{n: fold_keys(k, 1) for n, k in space.per_fold.items()}}
+        for name, keys in checked.items():  # every candidate a valid config, before any run
+            check_types(TrackerConfig, keys, f"{space_path}: {name}")
+            try:
+                TrackerConfig(**check_types(TrackerConfig, keys, name))
+            except TypeError as exc:
+                raise ConfigError(f"{space_path}: {name}: {exc}") from None
+    return space
 
 
 def fold_keys(keys: dict[str, Any], fold: int) -> dict[str, Any]:
@@ -170,7 +203,7 @@ def _median(values: list[float]) -> float:
 def report(
     cv: CrossValidation,
     table: dict[str, Scores],
-    space: dict[str, dict[str, Any]],
+    space: Space,
     folds: Any,
     peers: dict[str, Scores],
 ) -> str:
@@ -213,29 +246,30 @@ def report(
             f"{_f(mean_score(d.sr, g))} | " + " | ".join(cells) + " |"
         )
     lines += ["", "## Each key's effect on the cross-validated SR", ""]
-    lines += ["| key | values | CV SR with them | effect | tuning key? |", "|---|---|---|---|---|"]
-    base = cross_validate({DEFAULT: sr[DEFAULT]}, folds).score
-    keys: dict[str, list[str]] = {}
-    for c, k in space.items():
-        if c != DEFAULT and "=" in c:
-            keys.setdefault(next(iter(k)), []).append(c)
-    for key, cands in keys.items():
-        sub = {DEFAULT: sr[DEFAULT], **{c: sr[c] for c in cands}}
+    lines += [
+        "| around | key | values | CV SR with them | effect | tuning key? |",
+        "|---|---|---|---|---|---|",
+    ]
+    for base_name, key, cands in space.effects:
+        base = cross_validate({base_name: sr[base_name]}, folds).score
+        sub = {base_name: sr[base_name], **{c: sr[c] for c in cands}}
         eff = cross_validate(sub, folds).score - base
-        vals = ", ".join(c.split("=", 1)[1] for c in cands)
+        vals = ", ".join(c.rsplit("=", 1)[1] for c in cands)
         lines.append(
-            f"| `{key}` | {vals} | {base + eff:.3f} | {eff:+.3f} | "
+            f"| `{base_name}` | `{key}` | {vals} | {base + eff:.3f} | {eff:+.3f} | "
             f"{'yes' if abs(eff) >= 0.005 else 'no (< 0.005)'} |"
         )
-    lines += ["", "## Ablations (all sequences; a fixed setting's CV SR is its mean)", ""]
+    lines += [
+        "",
+        "## Ablations and per-fold candidates (all sequences; a fixed setting's CV SR is its mean)",
+        "",
+    ]
     lines += [
         "| part switched off | keys | SR | vs default | median FPS |",
         "|---|---|---|---|---|",
     ]
-    for c, k in space.items():
-        if c == DEFAULT or "=" in c:
-            continue
-        s = table[c]
+    for c in [*space.ablations, *space.per_fold]:
+        s, k = table[c], space.keys.get(c, space.per_fold.get(c, {}))
         lines.append(
             f"| {c} | `{', '.join(f'{a}={_toml_value(b)}' for a, b in k.items())}` | "
             f"{mean_score(s.sr, names):.3f} | {mean_score(s.sr, names) - mean_score(d.sr, names):+.3f} | "
@@ -263,8 +297,13 @@ def report(
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", type=Path, help="OTB folder")
-    ap.add_argument("--folds", type=Path, default=ROOT / "configs/bench/folds.toml")
-    ap.add_argument("--space", type=Path, default=ROOT / "configs/bench/tune-space.toml")
+    ap.add_argument("--folds", type=Path, default=ROOT / "configs/tune/folds.toml")
+    ap.add_argument(
+        "--space",
+        type=Path,
+        action="append",
+        help="search-space file (repeat for later rounds; default configs/tune/space.toml)",
+    )
     ap.add_argument("--out", type=Path, default=Path("out/tune"))
     ap.add_argument(
         "--peers", type=Path, default=None, help="published results, a folder per tracker"
@@ -297,10 +336,10 @@ def _main(args: argparse.Namespace) -> int:
     folds = load_folds(args.folds, [s.name for s in seqs])  # a missing sequence: refused here
     wanted = set(folds.sequences)
     seqs = [s for s in seqs if s.name in wanted]
-    space, per_fold = candidates(args.space)
+    space = candidates(args.space or [ROOT / "configs/tune/space.toml"])
     cfg_dir = (args.out / "configs").resolve()
     names = {}
-    for c, keys in space.items():
+    for c, keys in space.keys.items():
         path = cfg_dir / f"{c}.toml"
         names[c] = f"tosd:{path}"
         if not args.no_run:
@@ -321,7 +360,7 @@ def _main(args: argparse.Namespace) -> int:
         )
     results = bench_out / "results"
     table = {c: score_folder(results / tracker_folder(n), seqs) for c, n in names.items()}
-    for c, keys in per_fold.items():  # each fold run with the part trained without it
+    for c, keys in space.per_fold.items():  # each fold run with the part trained without it
         table[c] = Scores({}, {}, {})
         for i, group in enumerate(folds.groups):
             path = cfg_dir / f"{c}.fold{i + 1}.toml"
@@ -341,7 +380,6 @@ def _main(args: argparse.Namespace) -> int:
                 )
             got = score_folder(results / tracker_folder(name), part)
             table[c].sr.update(got.sr), table[c].pr.update(got.pr), table[c].fps.update(got.fps)
-        space[c] = keys
     peers = {PEER: score_folder(results / tracker_folder(PEER), seqs)}
     if args.peers is not None:
         for d in sorted(p for p in args.peers.iterdir() if p.is_dir()):
@@ -357,7 +395,8 @@ def _main(args: argparse.Namespace) -> int:
             f"cross-validated SR {cv.score:.3f}, all-sequence SR {cv.best_score:.3f} "
             f"(gap {cv.gap:+.3f}) over {len(folds.sequences)} sequences\n  {cmd}"
         )
-        atomic_write_text(args.write, config_text(space[cv.best], header))
+        best = space.keys.get(cv.best, space.per_fold.get(cv.best, {}))
+        atomic_write_text(args.write, config_text(best, header))
         print(f"wrote {args.write}", file=sys.stderr)
     return 0
 

@@ -61,6 +61,14 @@ def _toml(value: Any) -> str:
 
 def test_the_defaults_are_fusion() -> None:
     assert TrackerConfig() == load_config("fusion")
+
+
+def test_the_defaults_are_what_the_cross_validated_tuning_chose() -> None:
+    """configs/tune/tuned.toml is scripts/tune.py's --write: the default holds its keys, and
+    its header holds the cross-validated figure it was chosen by."""
+    tuned = CONFIG_DIR / "tune" / "tuned.toml"
+    assert "cross-validated SR" in tuned.read_text()
+    assert load_config(tuned) == dataclasses.replace(TrackerConfig(), name="tuned")
     assert tomllib.loads((CONFIG_DIR / "fusion.toml").read_text()) == {}
 
 

@@ -20,7 +20,7 @@ from tosd_track.tracker.tosd_tracker import Tracker
 
 def test_the_shipped_model_loads_and_says_how_it_was_made() -> None:
     model = LostModel.load()
-    assert 0 < model.threshold < 1 and len(model.weights) == len(SIGNALS)
+    assert 0 < model.threshold <= 1 and len(model.weights) == len(SIGNALS)
     provenance = json.loads(LOST_WEIGHTS.read_text())["provenance"]
     assert provenance["command"].startswith("python scripts/train_lost_flag.py")
     assert 0 <= provenance["cross_validated_precision"] <= 1
@@ -40,7 +40,7 @@ def test_a_collapsed_match_is_more_lost_than_a_good_one() -> None:
     [
         ({"signals": ["confidence"]}, "for other signals"),
         ({"weights": [1.0]}, "weights must be 8 finite numbers"),
-        ({"threshold": 1.5}, r"threshold in \(0, 1\)"),
+        ({"threshold": 1.5}, r"threshold in \(0, 1\]"),
         ({"scale": [0.0] * 8}, "scale must be positive"),
     ],
 )

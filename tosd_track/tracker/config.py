@@ -251,7 +251,7 @@ class TrackerConfig:
     search_factor: float = _key(2.2, "search region side / target side while tracking; larger survives faster motion and admits more distractors; at least 1, the crop holds the target", 1, 8)
     max_search_factor: float = _key(5.0, "cap of the gate (target sides) while the target is uncertain or lost (>= search_factor)", 1, 8)
     # --- cues: weights of the dense proposal maps and of the candidate descriptors
-    w_color_map: float = _key(1.0, "weight of the colour-likelihood objectness map", 0, 100)
+    w_color_map: float = _key(0.5, "weight of the colour-likelihood objectness map (relative to w_template_map; 0.5 chosen by scripts/tune.py on every fold: cross-validated OTB SR 0.622 vs 0.589 at 1.0, configs/tune/tuned.toml)", 0, 100)
     w_template_map: float = _key(1.0, "weight of the template map (NCC or DCF)", 0, 100)
     template_features: Literal["gradient", "grey"] = _key("gradient", "template-map channels: grey + gradient magnitude in 4 orientations, or grey levels only (0.10 lower SR from perturbed first boxes)")
     template_model: Literal["dcf", "ncc"] = _key("dcf", "the template map: a discriminative correlation filter (tracking/dcf.py) or the NCC of the first and running templates (OTB tuning SR 0.649 vs 0.619)")

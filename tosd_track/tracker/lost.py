@@ -71,7 +71,8 @@ def lost_signals(
 
 @dataclass(frozen=True)
 class LostModel:
-    """``p(lost) = sigmoid(bias + weights . (x - mean) / scale)``; lost above ``threshold``."""
+    """``p(lost) = sigmoid(bias + weights . (x - mean) / scale)``; lost above ``threshold``
+    (1: never, the model switched off: the hysteresis alone flags)."""
 
     mean: tuple[float, ...]
     scale: tuple[float, ...]
@@ -88,8 +89,8 @@ class LostModel:
                 raise ConfigError(f"{self.source}: {name} must be {n} finite numbers")
         if not all(s > 0 for s in self.scale):
             raise ConfigError(f"{self.source}: scale must be positive")
-        if not (math.isfinite(self.bias) and 0 < self.threshold < 1):
-            raise ConfigError(f"{self.source}: bias must be finite and threshold in (0, 1)")
+        if not (math.isfinite(self.bias) and 0 < self.threshold <= 1):
+            raise ConfigError(f"{self.source}: bias must be finite and threshold in (0, 1]")
 
     def probability(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """``p(lost)`` of signals ``(..., len(SIGNALS))``."""
