@@ -3,9 +3,14 @@ small sequences written in the OTB and VOT layouts."""
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import http.server
 import subprocess
 import sys
 import tempfile
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
@@ -107,3 +112,23 @@ def write_otb_sequence(
     text = newline.join(sep.join(f"{v:g}" for v in b) for b in boxes)
     (seq / gt_name).write_text(text + (newline if final_newline else ""), newline="")
     return seq
+
+
+@contextlib.contextmanager
+def http_server(folder: Path) -> Iterator[str]:
+    """``http://127.0.0.1:PORT`` serving ``folder`` (loopback only), for the ``with`` block."""
+
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args: object) -> None:
+            pass
+
+    handler = functools.partial(Quiet, directory=str(folder))
+    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=srv.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{srv.server_address[1]}"
+    finally:
+        srv.shutdown()
+        srv.server_close()
+        thread.join()

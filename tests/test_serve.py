@@ -9,8 +9,6 @@ test lets it go, so that no test depends on how fast the machine tracks.
 from __future__ import annotations
 
 import contextlib
-import functools
-import http.server
 import json
 import os
 import signal
@@ -34,7 +32,7 @@ from tosd_track.commands.serve.server import is_loopback
 from tosd_track.commands.track import track
 from tosd_track.registry import make_tracker
 
-from .conftest import EXE
+from .conftest import EXE, http_server
 from .deadlines import STOP_BOUND_S, interrupt_mid_run, wait_for
 
 BOX = (10.0, 20.0, 16.0, 16.0)
@@ -216,30 +214,11 @@ def test_two_jobs_at_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> No
             assert rows == _track_rows(tmp_path, v, BOX)
 
 
-@contextlib.contextmanager
-def _http_files(folder: Path) -> Iterator[str]:
-    class Quiet(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args: object) -> None:
-            pass
-
-    srv = http.server.ThreadingHTTPServer(
-        ("127.0.0.1", 0), functools.partial(Quiet, directory=str(folder))
-    )
-    thread = threading.Thread(target=srv.serve_forever)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{srv.server_address[1]}"
-    finally:
-        srv.shutdown()
-        srv.server_close()
-        thread.join()
-
-
 def test_job_on_a_stream_url(tmp_path: Path) -> None:
     _video(tmp_path / "www/clip.avi", 30)
     (tmp_path / "in").mkdir()
     with (
-        _http_files(tmp_path / "www") as files,
+        http_server(tmp_path / "www") as files,
         _served(tmp_path / "in", tmp_path / "o") as (
             base,
             _,

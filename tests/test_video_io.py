@@ -3,17 +3,12 @@ bars, ground-truth figures, negative boxes; and the speed the reports give (fps)
 
 from __future__ import annotations
 
-import contextlib
-import functools
-import http.server
 import json
 import os
 import re
 import signal
 import subprocess
 import sys
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
@@ -24,7 +19,7 @@ from tosd_track.commands.annotate import VideoWriter
 from tosd_track.evaluation.scoring import fps_from_times, fps_got10k
 from tosd_track.metrics.ope import score_sequence
 
-from .conftest import write_otb_sequence
+from .conftest import http_server, write_otb_sequence
 from .deadlines import interrupt_mid_run, wait_for
 from .test_commands import EXE, _moving_square_frames, _one_line_error, cli
 
@@ -60,26 +55,6 @@ def _decode(path: Path) -> tuple[str, int, tuple[int, int], str]:
         return s.codec_context.name, n, (s.width, s.height), s.codec_context.pix_fmt
 
 
-@contextlib.contextmanager
-def _http_server(folder: Path) -> Iterator[str]:
-    """``http://127.0.0.1:PORT`` serving ``folder`` (loopback only), for the ``with`` block."""
-
-    class Quiet(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args: object) -> None:
-            pass
-
-    handler = functools.partial(Quiet, directory=str(folder))
-    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{srv.server_address[1]}"
-    finally:
-        srv.shutdown()
-        srv.server_close()
-        thread.join()
-
-
 def _rows(csv: Path) -> list[list[str]]:
     return [line.split(",") for line in csv.read_text().splitlines()[1:]]
 
@@ -89,7 +64,7 @@ def test_track_http_stream_with_max_frames(tmp_path: Path) -> None:
     served.mkdir()
     _write_mp4(served / "clip.mp4", _square_frames(40))
     out = tmp_path / "o"
-    with _http_server(served) as base:
+    with http_server(served) as base:
         url = f"{base}/clip.mp4"
         res = cli("track", url, "--box", "10,20,16,16", "--max-frames", "15", "--out", str(out))
         assert res.returncode == 0, res.stderr
@@ -227,7 +202,7 @@ def test_ctrl_c_ends_a_live_stream_with_complete_outputs(tmp_path: Path) -> None
     served.mkdir()
     _write_mp4(served / "live.mp4", _square_frames(1500, size=(64, 48)))
     out = tmp_path / "o"
-    with _http_server(served) as base:
+    with http_server(served) as base:
         args = [*EXE, "track", f"{base}/live.mp4", "--box", "10,20,16,16", "--out", str(out)]
         proc = _interrupt_when_tracking(args, out)
         stdout, err = proc.communicate(timeout=120)

@@ -12,10 +12,8 @@ starts, in one line. The result's ``score`` is the tracker's own ``getTrackingSc
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +21,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from tosd_track.datasets.frames import quiet_opencv
 from tosd_track.errors import ConfigError
 from tosd_track.tracker.config import tomllib
 from tosd_track.tracker.tosd_tracker import TrackResult
@@ -159,17 +158,6 @@ def find_models(name: str, models: str | Path | None = None) -> dict[str, Path]:
     return found
 
 
-@contextlib.contextmanager
-def _quiet_opencv() -> Iterator[None]:
-    """OpenCV's DNN module logs its own error lines beside the exception: kept out of stderr."""
-    level = cv2.utils.logging.getLogLevel()
-    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
-    try:
-        yield
-    finally:
-        cv2.utils.logging.setLogLevel(level)
-
-
 def _cv_reason(exc: cv2.error) -> str:
     """OpenCV's message without its source location: ``Can't read ONNX file: ...``."""
     text = " ".join(str(exc).split())
@@ -182,7 +170,7 @@ def _create(name: str, files: dict[str, Path]) -> object:
     params = getattr(cv2, f"{spec.cls}_Params")()
     for attr, path in files.items():
         setattr(params, attr, str(path))
-    with _quiet_opencv():  # its notes on unsupported DNN targets stay out of stderr
+    with quiet_opencv():  # its notes on unsupported DNN targets stay out of stderr
         return getattr(cv2, spec.cls).create(params)
 
 
@@ -199,7 +187,7 @@ def check_models(name: str, models: str | Path | None = None) -> dict[str, Path]
     frame = np.random.default_rng(0).integers(0, 256, (240, 320, 3), dtype=np.uint8)
     try:
         tracker = _create(name, files)
-        with _quiet_opencv():
+        with quiet_opencv():
             tracker.init(frame, (120, 90, 60, 50))  # type: ignore[attr-defined]
             tracker.update(frame)  # type: ignore[attr-defined]
     except cv2.error as exc:

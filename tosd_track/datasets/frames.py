@@ -42,6 +42,7 @@ __all__ = [
     "file_url_path",
     "is_live",
     "open_frames",
+    "quiet_opencv",
     "source_name",
 ]
 
@@ -103,8 +104,9 @@ def file_url_path(source: str) -> Path | None:
 
 
 @contextlib.contextmanager
-def _quiet_opencv() -> Iterator[None]:
-    # OpenCV's camera and stream back ends log their own complaints beside our one-line error
+def quiet_opencv() -> Iterator[None]:
+    """OpenCV's own log lines (its camera and stream back ends', its DNN module's) kept out of
+    stderr, beside which we raise one-line errors."""
     level = cv2.utils.logging.getLogLevel()
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
     try:
@@ -169,7 +171,7 @@ class VideoSource:
             cap.release()
 
     def _open(self) -> cv2.VideoCapture:
-        with _quiet_opencv():
+        with quiet_opencv():
             cam = _camera(self.source)
             if cam is not None:
                 return cv2.VideoCapture(cam)
