@@ -276,7 +276,7 @@ def _truncated_avi(path: Path, n: int = 120) -> Path:
 
 
 def test_truncated_video_warns_with_both_counts(tmp_path: Path) -> None:
-    from .test_video_io import _http_server  # a local server on 127.0.0.1
+    from .conftest import http_server  # a local server on 127.0.0.1
 
     avi = _truncated_avi(tmp_path / "www" / "cut.avi")
     cap = cv2.VideoCapture(str(avi))
@@ -289,7 +289,7 @@ def test_truncated_video_warns_with_both_counts(tmp_path: Path) -> None:
     want = f"only {decoded} of the 120 frames its container claims could be decoded"
     assert want in res.stderr and "Traceback" not in res.stderr
     assert _outputs_hold(tmp_path / "o", "cut", video=False) == decoded
-    with _http_server(avi.parent) as base:
+    with http_server(avi.parent) as base:
         res = cli(
             "track", f"{base}/cut.avi", "--box", BOX, "--out", str(tmp_path / "h"), "--no-video"
         )
@@ -366,13 +366,13 @@ def test_box_and_file_url_messages(tmp_path: Path) -> None:
 
 
 def test_http_mp4_that_cannot_be_read_gets_the_index_hint(tmp_path: Path) -> None:
-    from .test_video_io import _http_server
+    from .conftest import http_server
 
     www = tmp_path / "www"
     www.mkdir()
     data = _video(tmp_path / "full.mp4", 30).read_bytes()
     (www / "cut.mp4").write_bytes(data[len(data) // 2 :])  # no header, no index
-    with _http_server(www) as base:
+    with http_server(www) as base:
         res = cli("track", f"{base}/cut.mp4", "--box", BOX, "--out", str(tmp_path / "o"))
     _one_line_error(res, "needs its index at the start")
     assert "range requests" in res.stderr
