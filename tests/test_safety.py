@@ -16,6 +16,8 @@ import cv2
 import numpy as np
 import pytest
 
+from tosd_track.execution.progress import FRAMES, FrameCounter, attach_frame_counter
+
 from .conftest import write_otb_sequence
 from .deadlines import STOP_BOUND_S, interrupt_mid_run, wait_for
 from .test_commands import EXE, _moving_square_frames, _one_line_error, cli
@@ -163,6 +165,44 @@ def test_a_dead_worker_is_a_failed_sequence_and_the_run_goes_on(tmp_path: Path) 
     written = {p.stem for p in results.glob("*.txt")}
     assert written >= {f"S{s:02d}" for s in range(4)} - {victim}, written
     assert full["trackers"]["tosd:fusion"]["onepass"]["sequences_scored"] == len(written)
+
+
+def _tick_forever(shared: object) -> None:
+    """A worker that does nothing but count frames into the shared count."""
+    attach_frame_counter(shared)
+    while True:
+        FRAMES.tick()
+
+
+def test_a_worker_killed_mid_count_never_blocks_the_count() -> None:
+    """The shared frame count takes no lock: a worker SIGKILLed while counting (here: killed
+    at any instant of a loop that does nothing else, 20 times) leaves the parent's count
+    readable and countable. With a locked count, a worker killed inside the lock hung bench for
+    good; the reads run in a thread so that a hang is a failure, not a hung test."""
+    import threading
+    from multiprocessing import get_context
+
+    context = get_context("spawn")
+    counter = FrameCounter()
+    shared = counter.share(context)
+    for _ in range(20):
+        proc = context.Process(target=_tick_forever, args=(shared,), daemon=True)
+        proc.start()
+        start = counter.value
+        wait_for(lambda s=start: counter.value > s + 1000, "the worker to count", 120)
+        proc.kill()
+        proc.join(30)
+        done: list[bool] = []
+
+        def count_on(done: list[bool] = done) -> None:
+            before = counter.value
+            counter.tick()
+            done.append(counter.value == before + 1)
+
+        reader = threading.Thread(target=count_on, daemon=True)
+        reader.start()
+        reader.join(STOP_BOUND_S)
+        assert done == [True], "the count blocked after a worker was killed while counting"
 
 
 def test_truncated_result_is_redone(tmp_path: Path) -> None:

@@ -33,31 +33,43 @@ def _width(stream: TextIO) -> int:
         return 0
 
 
+#: slots of a shared count: each process adds into the slot of its pid
+SLOTS = 256
+
+
 class FrameCounter:
     """Frames tracked so far, counted by the one tracker loop (:func:`~tosd_track.evaluation.runner.run_frames`),
     in this process and in the worker processes that share the count (:meth:`share`), so that
-    ``bench`` can show progress while a long sequence runs."""
+    ``bench`` can show progress while a long sequence runs.
+
+    The shared count takes no lock: a worker killed while holding one (SIGKILL, the OOM killer)
+    would leave every other process, the parent included, blocked on it for good. Each process
+    adds into its own slot of a shared array (its pid modulo :data:`SLOTS`) and the count is
+    their sum; two processes whose pids share a slot may at worst lose a tick of the progress
+    bar when they add at the same instant.
+    """
 
     def __init__(self) -> None:
-        self._shared: Any = None  # a multiprocessing Value, when shared
+        self._shared: Any = None  # a multiprocessing RawArray of SLOTS counts, when shared
         self._local = 0
 
     def share(self, context: Any) -> Any:
         """A count shared with worker processes of ``context``; hand it to them with
         :func:`attach_frame_counter`."""
-        self._shared = context.Value("q", self.value)
-        return self._shared
+        shared = context.RawArray("q", SLOTS)
+        shared[os.getpid() % SLOTS] = self.value
+        self._shared = shared
+        return shared
 
     def tick(self) -> None:
         if self._shared is None:
             self._local += 1
         else:
-            with self._shared.get_lock():
-                self._shared.value += 1
+            self._shared[os.getpid() % SLOTS] += 1
 
     @property
     def value(self) -> int:
-        return int(self._shared.value) if self._shared is not None else self._local
+        return int(sum(self._shared)) if self._shared is not None else self._local
 
 
 #: this process's count
