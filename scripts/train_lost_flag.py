@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import io
 import shlex
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -38,7 +39,7 @@ from tosd_track.errors import ConfigError
 from tosd_track.evaluation.crossval import Folds, load_folds
 from tosd_track.evaluation.runner import OnePassSchedule, prefetch_frames, run_frames
 from tosd_track.execution.threads import single_thread
-from tosd_track.files.atomic import atomic_write_text
+from tosd_track.files.atomic import atomic_write_bytes, atomic_write_text
 from tosd_track.regions.overlap import box_iou
 from tosd_track.tracker.config import load_config
 from tosd_track.tracker.lost import LOST_WEIGHTS, SIGNALS, LostModel
@@ -75,10 +76,9 @@ def record(seq: Sequence, cache: Path) -> dict[str, NDArray[np.float64]]:
         "held": np.array(held),
         "iou": np.array(iou),
     }
-    cache.mkdir(parents=True, exist_ok=True)
-    tmp = cache / f".{seq.name}.tmp.npz"
-    np.savez(tmp, **out)
-    tmp.replace(path)
+    buffer = io.BytesIO()
+    np.savez(buffer, **out)
+    atomic_write_bytes(path, buffer.getvalue())
     return out
 
 
@@ -214,20 +214,17 @@ def _main(args: argparse.Namespace) -> int:
         models.append(model)
         for n in group:
             flags[n] = _flags(model, runs[n])
-    rows = []
-    for i, group in enumerate(folds.groups):
-        rows.append(
-            (
-                f"fold {i + 1}",
-                *(
-                    np.concatenate([a[n] for n in group])
-                    for a in (y, {n: runs[n]["held"] > 0 for n in group}, flags)
-                ),
-            )
-        )
-    cat = lambda d: np.concatenate([d[n] for n in folds.sequences])  # noqa: E731
-    all_y, all_held, all_flag = cat(y), cat({n: runs[n]["held"] > 0 for n in runs}), cat(flags)
-    rows.append(("all, held out", all_y, all_held, all_flag))
+    held = {n: runs[n]["held"] > 0 for n in runs}
+
+    def pooled(
+        names: tuple[str, ...],
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_], NDArray[np.bool_]]:
+        """Truth, hysteresis flag and reported flag over ``names``' frames."""
+        return tuple(np.concatenate([d[n] for n in names]) for d in (y, held, flags))  # type: ignore[return-value]
+
+    rows = [(f"fold {i + 1}", *pooled(g)) for i, g in enumerate(folds.groups)]
+    all_y, _, all_flag = pooled(folds.sequences)
+    rows.append(("all, held out", *pooled(folds.sequences)))
     print(_table(rows))
     print("\nper fold, the model's threshold: " + ", ".join(f"{m.threshold:.2f}" for m in models))
     cv_p, cv_r = _pr(all_flag, all_y)

@@ -55,7 +55,7 @@ from tosd_track.evaluation.crossval import (
 from tosd_track.files.atomic import atomic_write_text
 from tosd_track.metrics.ope import score_sequence
 from tosd_track.results.otb import find_one_pass_result, read_otb_result, read_times
-from tosd_track.tracker.config import TrackerConfig, _read_toml, check_types
+from tosd_track.tracker.config import TrackerConfig, _read_toml
 
 ROOT = Path(__file__).resolve().parents[1]
 PEER = "cv:CSRT"
@@ -128,11 +128,7 @@ def candidates(space_paths: list[Path]) -> Space:
                     space.per_fold[prefix + name] = {**base, **keys}
         checked = {**space.keys, **{n: fold_keys(k, 1) for n, k in space.per_fold.items()}}
         for name, keys in checked.items():  # every candidate a valid config, before any run
-            check_types(TrackerConfig, keys, f"{space_path}: {name}")
-            try:
-                TrackerConfig(**check_types(TrackerConfig, keys, name))
-            except TypeError as exc:
-                raise ConfigError(f"{space_path}: {name}: {exc}") from None
+            TrackerConfig.from_mapping(dict(keys), name, f"{space_path}: {name}")
     return space
 
 
