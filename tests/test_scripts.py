@@ -135,7 +135,9 @@ def test_run_busy(tmp_path: Path) -> None:
     assert out.returncode == 1, out.stderr
     rows = [line for line in out.stdout.splitlines() if line.startswith("| ")]
     assert rows[0] == "| test | 1 busy |"
-    cells = {r.split(" | ")[0][2:]: r.split(" | ")[1] for r in rows[1:]}
+    # a test's id is relative to pytest's rootdir, which depends on where the checkout and
+    # the temporary folder lie (a checkout under /tmp makes it /tmp): its file name and test
+    cells = {r.split(" | ")[0][2:].rsplit("/", 1)[-1]: r.split(" | ")[1] for r in rows[1:]}
     assert cells.keys() == {"test_two.py::test_fails", "test_two.py::test_passes"}, rows
     assert cells["test_two.py::test_passes"].startswith("PASS ")
     assert cells["test_two.py::test_fails"].startswith("FAILED ")
