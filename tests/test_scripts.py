@@ -4,6 +4,7 @@ columns are never pinned)."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -141,7 +142,10 @@ def test_run_busy(tmp_path: Path) -> None:
     assert cells.keys() == {"test_two.py::test_fails", "test_two.py::test_passes"}, rows
     assert cells["test_two.py::test_passes"].startswith("PASS ")
     assert cells["test_two.py::test_fails"].startswith("FAILED ")
-    assert "FAILED test_two.py::test_fails (1 busy): AssertionError: one is not two" in out.stdout
+    assert re.search(
+        r"FAILED (\S*/)?test_two\.py::test_fails \(1 busy\): AssertionError: one is not two",
+        out.stdout,
+    ), out.stdout
     assert _burners_running(out.pid) == []
 
 
