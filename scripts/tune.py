@@ -5,7 +5,8 @@
     python scripts/tune.py ../shared/data/otb --make-folds 5          # write the fold file once
 
 Every candidate of the search space (``configs/tune/space.toml``: the default, each key
-of ``[search]`` at each of its values, each ``[ablations]`` entry) runs once on every sequence
+of ``[search]`` at each of its values, each ``[ablations]`` and ``[combined]`` entry: several keys
+at once) runs once on every sequence
 of the folds (``configs/tune/folds.toml``) through ``tosd-track bench`` (its workers, its
 resumable results under ``--out``), beside ``cv:CSRT``; the peers' published results
 (``--peers``) are scored with the same scorer. Then
@@ -80,7 +81,7 @@ class Space:
             first.
         per_fold: the ``[per_fold]`` candidates (``{fold}`` in a string value: the fold scored).
         effects: ``(base candidate, key, candidates varying it)``, for the key-effect table.
-        ablations: the ``[ablations]`` candidates.
+        ablations: the ``[ablations]`` and ``[combined]`` candidates.
     """
 
     keys: dict[str, dict[str, Any]]
@@ -100,7 +101,7 @@ def candidates(space_paths: list[Path]) -> Space:
     space = Space({DEFAULT: {}}, {}, [], [])
     for space_path in space_paths:
         data = _read_toml(space_path)
-        unknown = sorted(set(data) - {"base", "search", "ablations", "per_fold"})
+        unknown = sorted(set(data) - {"base", "search", "ablations", "combined", "per_fold"})
         if unknown:
             raise ConfigError(f"{space_path}: unknown tables: {', '.join(unknown)}")
         base = data.get("base", {})
@@ -117,11 +118,11 @@ def candidates(space_paths: list[Path]) -> Space:
                 names.append(f"{prefix}{key}={v}")
                 space.keys[names[-1]] = {**base, key: v}
             space.effects.append((base_name, key, names))
-        for table in ("ablations", "per_fold"):
+        for table in ("ablations", "combined", "per_fold"):
             for name, keys in data.get(table, {}).items():
                 if not isinstance(keys, dict) or not keys:
                     raise ConfigError(f"{space_path}: {table}.{name} must be a table of keys")
-                if table == "ablations":
+                if table in ("ablations", "combined"):
                     space.keys[prefix + name] = {**base, **keys}
                     space.ablations.append(prefix + name)
                 else:
@@ -257,11 +258,11 @@ def report(
         )
     lines += [
         "",
-        "## Ablations and per-fold candidates (all sequences; a fixed setting's CV SR is its mean)",
+        "## Ablations, combined and per-fold candidates (all sequences; a fixed setting's CV SR is its mean)",
         "",
     ]
     lines += [
-        "| part switched off | keys | SR | vs default | median FPS |",
+        "| part switched off, or keys combined | keys | SR | vs default | median FPS |",
         "|---|---|---|---|---|",
     ]
     for c in [*space.ablations, *space.per_fold]:

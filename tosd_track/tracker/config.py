@@ -294,9 +294,12 @@ class TrackerConfig:
     measurement_noise: float = _key(0.05, "std of a measured centre / target size", 0.001, 10)
     scale_noise: float = _key(0.01, "std of log-scale per frame", 0.001, 1)
     # --- scale
-    scale_step: float = _key(1.04, "scales tried per frame: 1/step, 1, step", 1, 2)
+    scale_step: float = _key(1.04, "ratio of neighbouring scales tried per frame: step ** -k .. step ** k", 1, 2)
+    scale_count: Literal[3, 5] = _key(3, "scales tried per frame (k = 1 or 2): 5 follows a fast zoom, at 5/3 of the search's cost")
     scale_lr: float = _key(0.15, "how far the scale moves toward the best of the three", *UNIT)
     scale_penalty: float = _key(0.985, "score factor for changing scale", *UNIT)
+    w_scale_filter: float = _key(0.0, "weight of the correlation filter's response in the scale search (SAMF's scale test: the translation filter evaluated on each scale's crop; needs template_model = \"dcf\"); 0: the template and colour alone", 0, 100)
+    scale_anchor: float = _key(0.0, "share of the first frame's template (against the running one) in the scale search's template score: an anchor against scale drift", *UNIT)
     scale_context: float = _key(0.0, "weight of the surroundings subtracted from the colour score in scale selection (helped VOT, hurt OTB)", 0, 10)
     scale_model: Literal["search", "dsst"] = _key("search", "the three-scale search, or a DSST 1-D scale filter (OTB tuning SR 0.628 vs 0.649 with the search)")
     dsst_scales: int = _key(17, "scales of the DSST ladder (odd); cost linear", 1, 65)

@@ -303,6 +303,25 @@ class FilterMatcher:
         """:func:`dcf_features` of a crop (with the colour likelihood when ``dcf_color``), on
         the filter's grid: pixel ``j`` of a halved crop is the crop's pixel ``2 j``."""
         self._shape = grey.shape
+        return self._grid_channels(grey, like)
+
+    def centre_response(
+        self, grey: NDArray[np.uint8], like: NDArray[np.float32], reach: int = 1
+    ) -> float:
+        """The filter's response to a crop centred on the target (a scale hypothesis: the
+        frame resampled at that scale around the located centre), the best within ``reach``
+        grid cells of the centre: SAMF's scale test, one small correlation per channel."""
+        feats = self._grid_channels(grey, like)
+        f = self.filter
+        _, hc, wc = feats.shape
+        patch = _patch(feats, (wc - 1) / 2, (hc - 1) / 2, f.pw + 2 * reach, f.ph + 2 * reach)
+        r = sum(
+            np.asarray(cv2.matchTemplate(np.ascontiguousarray(p), h, cv2.TM_CCORR))
+            for p, h in zip(patch, f.spatial, strict=True)
+        )
+        return float(np.max(r))
+
+    def _grid_channels(self, grey: NDArray[np.uint8], like: NDArray[np.float32]) -> F32:
         if self.stride == 2:
             grey = np.asarray(cv2.pyrDown(grey), dtype=np.uint8)
             like = np.asarray(cv2.pyrDown(like), dtype=np.float32)

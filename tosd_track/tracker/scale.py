@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 from ..descriptors import hsv_bin_index
 from .appearance import ColourModel, TemplateModel
 from .config import TrackerConfig
+from .dcf import FilterMatcher
 from .geometry import WorkingGeometry, affine_crop
 
 __all__ = ["MAX_SCALE", "MIN_SCALE", "search_scale", "zncc"]
@@ -42,35 +43,59 @@ def search_scale(
     template: TemplateModel,
     grey_image: bool,
     cfg: TrackerConfig,
+    dcf: FilterMatcher | None = None,
 ) -> float:
-    """The new scale of the target centred on ``(cx, cy)``: one of ``scale / step``, ``scale``,
-    ``scale * step`` (the other two penalised), approached at ``scale_lr``."""
+    """The new scale of the target centred on ``(cx, cy)``: one of ``scale * step ** j`` for
+    ``|j| <= k`` (``scale_count = 2 k + 1``; a change penalised by ``scale_penalty ** |j|``),
+    approached at ``scale_lr``. Each scale is scored by the running template's ZNCC, the colour
+    objectness and, with ``w_scale_filter`` and a correlation filter ``dcf``, the filter's
+    response at that scale (SAMF's test)."""
     tw, th = geometry.tw, geometry.th
-    factors = np.array([1 / cfg.scale_step, 1.0, cfg.scale_step])
+    k = cfg.scale_count // 2
+    steps = np.arange(-k, k + 1)
+    factors = cfg.scale_step ** steps.astype(np.float64)
+    n = len(factors)
     # the box and its surroundings (twice its size) at each scale, stacked: one colour
-    # conversion and one feature pass for the three
+    # conversion and one feature pass for them all
     ctx = np.concatenate(
         [affine_crop(img, cx, cy, geometry.f / (scale * s), (2 * tw, 2 * th)) for s in factors]
     )
     # features of the box alone, with the 2-pixel margin their 3x3 filters need (the same
     # values as over the whole context, at a third of the cost; stacked crops do not mix)
     y0, x0 = th // 2 - 2, tw // 2 - 2
-    rows = np.concatenate([np.arange(y0, y0 + th + 4) + k * 2 * th for k in range(3)])
+    rows = np.concatenate([np.arange(y0, y0 + th + 4) + j * 2 * th for j in range(n)])
     grey = cv2.cvtColor(ctx[rows, x0 : x0 + tw + 4], cv2.COLOR_BGR2GRAY)
-    f = template.features(np.asarray(grey, dtype=np.uint8)).reshape(-1, 3, th + 4, tw + 4)
-    v = zncc(f[:, :, 2 : 2 + th, 2 : 2 + tw].transpose(1, 0, 2, 3), template.running)
+    f = template.features(np.asarray(grey, dtype=np.uint8)).reshape(-1, n, th + 4, tw + 4)
+    boxes = f[:, :, 2 : 2 + th, 2 : 2 + tw].transpose(1, 0, 2, 3)
+    v = zncc(boxes, template.running)
+    if cfg.scale_anchor > 0:
+        # the running template drifts with the scale it is learnt at; the first one does not
+        v = (1 - cfg.scale_anchor) * v + cfg.scale_anchor * zncc(boxes, template.first)
     like = colour.likelihood(hsv_bin_index(ctx, cfg.color_bins, grey_image)).reshape(
-        3, 2 * th, 2 * tw
+        n, 2 * th, 2 * tw
     )
-    inner = like[:, th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw].reshape(3, -1)
-    total = like.reshape(3, -1).sum(axis=1, dtype=np.float64)
+    inner = like[:, th // 2 : th // 2 + th, tw // 2 : tw // 2 + tw].reshape(n, -1)
+    total = like.reshape(n, -1).sum(axis=1, dtype=np.float64)
     ring = (total - inner.sum(axis=1, dtype=np.float64)) / max(like[0].size - inner.shape[1], 1)
     # objectness, not purity: the mean likelihood alone would favour ever smaller boxes
     objectness = inner.mean(axis=1, dtype=np.float64) - cfg.scale_context * ring
-    value = (cfg.w_template_map * v + cfg.w_color_map * objectness) / (
-        cfg.w_template_map + cfg.w_color_map
-    )
-    value[[0, 2]] *= cfg.scale_penalty
+    value = cfg.w_template_map * v + cfg.w_color_map * objectness
+    total_w = cfg.w_template_map + cfg.w_color_map
+    if dcf is not None and cfg.w_scale_filter > 0:
+        # the filter was learnt on a patch of dcf_padding target sizes; the context crops
+        # are twice the target, the filter's padding by default (_patch pads or cuts)
+        ctx_grey = np.asarray(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
+        r = np.array(
+            [
+                dcf.centre_response(
+                    ctx_grey[j * 2 * th : (j + 1) * 2 * th], like[j].astype(np.float32)
+                )
+                for j in range(n)
+            ]
+        )
+        value = value + cfg.w_scale_filter * r
+        total_w += cfg.w_scale_filter
+    value = value / total_w * cfg.scale_penalty ** np.abs(steps)
     best_s = float(factors[int(np.argmax(value))])
     new = scale * (1 + cfg.scale_lr * (best_s - 1))
     return float(np.clip(new, MIN_SCALE, MAX_SCALE))

@@ -32,7 +32,7 @@ from ..errors import TrackerStateError
 from .appearance import ColourModel, TemplateModel
 from .config import TrackerConfig, load_config
 from .cues import CueFusion
-from .dcf import ScaleFilter, make_matcher
+from .dcf import FilterMatcher, ScaleFilter, make_matcher
 from .describer import Describer, make_describer
 from .geometry import Box, WorkingGeometry, as_bgr, check_box, is_grey
 from .lost import LOST_WEIGHTS, LostModel, lost_signals
@@ -319,7 +319,10 @@ class Tracker:
         three-scale search's."""
         cfg = self.config
         if t.scaler is None:
-            return search_scale(img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg)
+            dcf = t.dense if isinstance(t.dense, FilterMatcher) else None
+            return search_scale(
+                img, cx, cy, t.scale, t.geometry, t.colour, t.template, t.grey, cfg, dcf
+            )
         size0 = t.geometry.size0
         factor = t.scaler.estimate(img, (cx, cy), (size0[0] * t.scale, size0[1] * t.scale))
         new = float(np.clip(t.scale * factor, MIN_SCALE, MAX_SCALE))
