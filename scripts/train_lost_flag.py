@@ -4,7 +4,7 @@
     python scripts/train_lost_flag.py ../shared/data/otb --write          # ... and ship it
 
 Runs the default tracker (its boxes do not depend on the flag) once over every sequence of the
-folds (``configs/tune/folds.toml``; ``--workers`` processes, one thread each), recording each
+folds (``configs/bench/folds.toml``; ``--workers`` processes, one thread each), recording each
 frame's signals (:data:`tosd_track.tracker.lost.SIGNALS`), the hysteresis's flag and the IoU
 with the truth (cached under ``--out``). The label is "IoU is 0"; frames with an unknown truth
 are left out. For each fold a model is fitted on the other folds and applied to the fold: the
@@ -178,7 +178,7 @@ def _table(rows: list[tuple[str, NDArray[np.bool_], NDArray[np.bool_], NDArray[n
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", type=Path)
-    ap.add_argument("--folds", type=Path, default=ROOT / "configs/tune/folds.toml")
+    ap.add_argument("--folds", type=Path, default=ROOT / "configs/bench/folds.toml")
     ap.add_argument("--out", type=Path, default=Path("out/lost-flag"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", nargs="?", const=LOST_WEIGHTS, type=Path, default=None)

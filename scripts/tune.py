@@ -7,7 +7,7 @@
 Every candidate of the search space (``configs/tune/space.toml``: the default, each key
 of ``[search]`` at each of its values, each ``[ablations]`` and ``[combined]`` entry: several keys
 at once) runs once on every sequence
-of the folds (``configs/tune/folds.toml``) through ``tosd-track bench`` (its workers, its
+of the folds (``configs/bench/folds.toml``) through ``tosd-track bench`` (its workers, its
 resumable results under ``--out``), beside ``cv:CSRT``; the peers' published results
 (``--peers``) are scored with the same scorer. Then
 :func:`tosd_track.evaluation.crossval.cross_validate` chooses, for each fold, the candidate
@@ -294,7 +294,7 @@ def report(
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("data", type=Path, help="OTB folder")
-    ap.add_argument("--folds", type=Path, default=ROOT / "configs/tune/folds.toml")
+    ap.add_argument("--folds", type=Path, default=ROOT / "configs/bench/folds.toml")
     ap.add_argument(
         "--space",
         type=Path,

@@ -99,7 +99,7 @@ def test_load_folds_refuses_a_missing_sequence_and_a_malformed_file(tmp_path: Pa
 
 def test_the_shipped_folds_name_sequences_of_the_shared_otb(otb_root: Path) -> None:
     names = [p.name for p in otb_root.iterdir() if (p / "groundtruth_rect.txt").is_file()]
-    folds = load_folds(REPO / "configs/tune/folds.toml", names)
+    folds = load_folds(REPO / "configs/bench/folds.toml", names)
     assert len(folds.groups) >= 3
     sizes = [len(g) for g in folds.groups]
     assert max(sizes) - min(sizes) <= 1

@@ -104,8 +104,12 @@ def _models_help() -> str:
 def _bench_definitions() -> str:
     from ..tracker.config import CONFIG_DIR
 
+    # the folder also holds the tuning folds (scripts/tune.py), which are no bench: a bench
+    # definition names its dataset kind
     return ", ".join(
-        f"configs/bench/{p.name}" for p in sorted((CONFIG_DIR / "bench").glob("*.toml"))
+        f"configs/bench/{p.name}"
+        for p in sorted((CONFIG_DIR / "bench").glob("*.toml"))
+        if "\nkind = " in "\n" + p.read_text(encoding="utf-8")
     )
 
 

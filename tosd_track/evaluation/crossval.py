@@ -2,7 +2,7 @@
 
 A tuning search scores every candidate setting on every sequence once; this module turns that
 table into the figure that cannot fit the data it is scored on. The sequences are split into
-fixed folds (a TOML file, written once: ``configs/tune/folds.toml``); for each fold the
+fixed folds (a TOML file, written once: ``configs/bench/folds.toml``); for each fold the
 candidate with the best mean score on the *other* folds is chosen, and the fold's sequences are
 scored with it. The cross-validated score is the mean over all sequences of those held-out
 scores: each sequence scored by a setting chosen without it. The setting chosen on all
