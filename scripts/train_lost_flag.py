@@ -14,7 +14,9 @@ one with the best F0.5 on the data it is fitted on (a flag a user can trust: pre
 twice recall), and its regularisation (:data:`L2_CHOICES`), or no model at all (threshold 1:
 the hysteresis alone), is chosen by an inner leave-one-fold-out on the training folds only
 (nested cross-validation, the same F0.5).
-``--write`` does the same choice on every fold, fits the model on all of them and writes
+``--augment K`` adds, to the data each model is fitted on, K runs of every training sequence
+started from a perturbed first box (:data:`PERTURBATIONS`, OTB's SRE): failures beyond the few
+one-pass runs that fail. ``--write`` does the same choice on every fold, fits the model on all of them and writes
 ``tosd_track/weights/lost_flag.json`` with the cross-validated figures in its provenance.
 """
 
@@ -51,10 +53,34 @@ L2_CHOICES = (0.1, 1.0, 10.0, 100.0)
 BETA = 0.5  # F-beta of the threshold and of the inner choice: precision weighs twice recall
 
 
-def record(seq: Sequence, cache: Path) -> dict[str, NDArray[np.float64]]:
+#: OTB's spatial robustness (SRE) perturbations of the first box used to make more training
+#: runs (the centre shifted by a tenth of the box along a diagonal, or the box scaled): they
+#: drift where the one-pass run does not, so every fold has failures to learn from. Only
+#: training folds' perturbed runs are fitted on; every figure is on the one-pass runs.
+PERTURBATIONS = (
+    (0.1, 0.1, 1.0),
+    (-0.1, -0.1, 1.0),
+    (0.1, -0.1, 1.0),
+    (0.0, 0.0, 0.8),
+    (0.0, 0.0, 1.2),
+)
+
+
+def perturbed(box: tuple[float, float, float, float], k: int) -> tuple[float, float, float, float]:
+    """The first box under perturbation ``k`` of :data:`PERTURBATIONS` (``k = 0``: as given)."""
+    if k == 0:
+        return box
+    dx, dy, s = PERTURBATIONS[k - 1]
+    x, y, w, h = box
+    cx, cy = x + w / 2 + dx * w, y + h / 2 + dy * h
+    return (cx - s * w / 2, cy - s * h / 2, s * w, s * h)
+
+
+def record(seq: Sequence, cache: Path, k: int = 0) -> dict[str, NDArray[np.float64]]:
     """Signals ``(N, S)``, the hysteresis flag ``(N,)`` and the IoU ``(N,)`` of the default
-    tracker on ``seq``'s update frames with a known truth (cached as ``<cache>/<seq>.npz``)."""
-    path = cache / f"{seq.name}.npz"
+    tracker on ``seq``'s update frames with a known truth, started on the first box under
+    perturbation ``k`` (cached as ``<cache>/<seq>.npz``, ``<cache>/<seq>.sre<k>.npz``)."""
+    path = cache / (f"{seq.name}.npz" if k == 0 else f"{seq.name}.sre{k}.npz")
     if path.is_file():
         with np.load(path) as data:
             return {k: data[k] for k in data.files}
@@ -62,8 +88,9 @@ def record(seq: Sequence, cache: Path) -> dict[str, NDArray[np.float64]]:
     tracker = Tracker(cfg)
     assert seq.init_box is not None
     x, held, iou = [], [], []
+    start = perturbed(tuple(float(v) for v in seq.init_box), k)  # type: ignore[arg-type]
     with single_thread(), closing(prefetch_frames(seq)) as frames:
-        for step in run_frames(tracker, frames, OnePassSchedule(seq.init_box)):
+        for step in run_frames(tracker, frames, OnePassSchedule(start)):
             gt = seq.boxes[step.index]
             res = step.result
             if res is None or not (np.isfinite(gt).all() and gt[2] > 0 and gt[3] > 0):
@@ -116,34 +143,37 @@ def _flags(model: LostModel, run: dict[str, NDArray[np.float64]]) -> NDArray[np.
 
 
 def fit_nested(
-    runs: dict[str, dict[str, NDArray[np.float64]]], groups: list[tuple[str, ...]]
+    runs: dict[str, dict[str, NDArray[np.float64]]],
+    groups: list[tuple[str, ...]],
+    extra: dict[str, list[dict[str, NDArray[np.float64]]]] | None = None,
 ) -> LostModel:
-    """A model fitted on ``groups``' sequences, its L2 chosen by leave-one-group-out on them;
-    switched off (threshold 1: the hysteresis alone) where that scores better there."""
+    """A model fitted on ``groups``' sequences (their one-pass ``runs`` and their ``extra``
+    perturbed runs), its L2 chosen by leave-one-group-out on them (judged on the one-pass
+    runs); switched off (threshold 1: the hysteresis alone) where that scores better there."""
+    extra = extra or {}
     y = {n: runs[n]["iou"] <= 0 for g in groups for n in g}
     truth = np.concatenate([y[n] for g in groups for n in g])
+
+    def fitted(names: list[str], l2: float) -> LostModel:
+        train = [runs[n] for n in names] + [r for n in names for r in extra.get(n, [])]
+        return fit(
+            np.concatenate([r["x"] for r in train]),
+            np.concatenate([r["iou"] <= 0 for r in train]),
+            l2,
+        )
+
     # the hysteresis alone is the first choice: the model must beat it to be used
     held = np.concatenate([runs[n]["held"] > 0 for g in groups for n in g])
     best: tuple[float, float | None] = (_fbeta(held, truth), None)
     for l2 in L2_CHOICES:
         flag = []
         for i, part in enumerate(groups):
-            train = [n for j, g in enumerate(groups) if j != i for n in g]
-            m = fit(
-                np.concatenate([runs[n]["x"] for n in train]),
-                np.concatenate([y[n] for n in train]),
-                l2,
-            )
+            m = fitted([n for j, g in enumerate(groups) if j != i for n in g], l2)
             flag += [_flags(m, runs[n]) for n in part]
         score = _fbeta(np.concatenate(flag), truth)
         if score > best[0] + 1e-12:
             best = (score, l2)
-    names = [n for g in groups for n in g]
-    model = fit(
-        np.concatenate([runs[n]["x"] for n in names]),
-        np.concatenate([y[n] for n in names]),
-        best[1] if best[1] is not None else L2_CHOICES[0],
-    )
+    model = fitted([n for g in groups for n in g], best[1] or L2_CHOICES[0])
     return model if best[1] is not None else dataclasses.replace(model, threshold=1.0)
 
 
@@ -189,6 +219,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="DIR",
         help="also write each fold's held-out model as DIR/fold<K>.json (for scripts/tune.py)",
     )
+    ap.add_argument(
+        "--augment",
+        type=int,
+        default=0,
+        choices=range(len(PERTURBATIONS) + 1),
+        metavar="K",
+        help=f"also fit on K perturbed-start runs of each training sequence (0-{len(PERTURBATIONS)})",
+    )
     args = ap.parse_args(argv)
     try:
         return _main(args)
@@ -202,15 +240,19 @@ def _main(args: argparse.Namespace) -> int:
     folds: Folds = load_folds(args.folds, [s.name for s in seqs])
     by_name = {s.name: s for s in seqs}
     todo = [by_name[n] for n in folds.sequences]
+    jobs = [(s, k) for k in range(args.augment + 1) for s in todo]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        runs = dict(
-            zip(folds.sequences, pool.map(record, todo, [args.out] * len(todo)), strict=True)
-        )
+        done = list(pool.map(record, *zip(*[(s, args.out, k) for s, k in jobs], strict=True)))
+    runs = {s.name: r for (s, k), r in zip(jobs, done, strict=True) if k == 0}
+    extra: dict[str, list[dict[str, NDArray[np.float64]]]] = {}
+    for (s, k), r in zip(jobs, done, strict=True):
+        if k > 0:
+            extra.setdefault(s.name, []).append(r)
     y = {n: r["iou"] <= 0 for n, r in runs.items()}
     flags: dict[str, NDArray[np.bool_]] = {}
     models = []
     for i, group in enumerate(folds.groups):
-        model = fit_nested(runs, [g for j, g in enumerate(folds.groups) if j != i])
+        model = fit_nested(runs, [g for j, g in enumerate(folds.groups) if j != i], extra)
         models.append(model)
         for n in group:
             flags[n] = _flags(model, runs[n])
@@ -233,13 +275,14 @@ def _main(args: argparse.Namespace) -> int:
             provenance = {"fold": i + 1, "trained_without": list(folds.groups[i])}
             atomic_write_text(args.write_folds / f"fold{i + 1}.json", m.to_json(provenance))
     if args.write is not None:
-        final = fit_nested(runs, list(folds.groups))
+        final = fit_nested(runs, list(folds.groups), extra)
         cmd = "python scripts/train_lost_flag.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
         provenance = {
             "command": cmd,
             "folds": args.folds.name,
             "sequences": len(folds.sequences),
             "frames": len(all_y),
+            "perturbed_runs_per_sequence": args.augment,
             "cross_validated_precision": round(cv_p, 4),
             "cross_validated_recall": round(cv_r, 4),
         }

@@ -268,7 +268,10 @@ class Tracker:
         # a frame the lost model doubts teaches nothing (lost_feedback): a drifting tracker
         # would otherwise learn the background it drifted onto
         learns = t.state.learns(conf) and not (flagged and self.config.lost_feedback)
-        t.scale = self._rescale(t, img, cx, cy, learns)
+        # a doubtful match (an occluder, a look-alike) would pull the scale toward what is
+        # visible of the target: with scale_confident the scale then holds
+        if learns or not self.config.scale_confident:
+            t.scale = self._rescale(t, img, cx, cy, learns)
         t.motion.update(cx, cy, t.scale)
         box = t.geometry.box(cx, cy, t.scale)
         if learns:
