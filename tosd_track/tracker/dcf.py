@@ -310,15 +310,18 @@ class FilterMatcher:
     ) -> float:
         """The filter's response to a crop centred on the target (a scale hypothesis: the
         frame resampled at that scale around the located centre), the best within ``reach``
-        grid cells of the centre: SAMF's scale test, one small correlation per channel."""
+        grid cells of the centre: SAMF's scale test."""
         feats = self._grid_channels(grey, like)
         f = self.filter
         _, hc, wc = feats.shape
         patch = _patch(feats, (wc - 1) / 2, (hc - 1) / 2, f.pw + 2 * reach, f.ph + 2 * reach)
-        r = sum(
-            np.asarray(cv2.matchTemplate(np.ascontiguousarray(p), h, cv2.TM_CCORR))
-            for p, h in zip(patch, f.spatial, strict=True)
-        )
+        # (2 reach + 1)^2 dot products: a few microseconds each, where matchTemplate's
+        # transform costs more than the whole patch
+        r = [
+            np.vdot(patch[:, dy : dy + f.ph, dx : dx + f.pw], f.spatial)
+            for dy in range(2 * reach + 1)
+            for dx in range(2 * reach + 1)
+        ]
         return float(np.max(r))
 
     def _grid_channels(self, grey: NDArray[np.uint8], like: NDArray[np.float32]) -> F32:
