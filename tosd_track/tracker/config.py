@@ -296,7 +296,7 @@ class TrackerConfig:
     # --- scale
     scale_step: float = _key(1.04, "ratio of neighbouring scales tried per frame: step ** -k .. step ** k", 1, 2)
     scale_count: Literal[3, 5] = _key(3, "scales tried per frame (k = 1 or 2): 5 follows a fast zoom, at 5/3 of the search's cost")
-    scale_lr: float = _key(0.15, "how far the scale moves toward the best of the three", *UNIT)
+    scale_lr: float = _key(0.3, "how far the scale moves toward the best scale tried (0.3 chosen by scripts/tune.py round 5 on every fold: cross-validated OTB SR 0.649 vs 0.638 at 0.15, configs/tune/tuned.toml)", *UNIT)
     scale_penalty: float = _key(0.985, "score factor for changing scale", *UNIT)
     w_scale_filter: float = _key(3.0, "weight of the correlation filter's response in the scale search (SAMF's scale test: the translation filter evaluated on each scale's crop; needs template_model = \"dcf\"); 0: the template and colour alone. 3 with scale_context = 1 chosen by scripts/tune.py round 4 on every fold: cross-validated OTB SR 0.638 vs 0.622", 0, 100)
     scale_confident: bool = _key(False, "the scale changes only on frames confident enough to learn from (update_threshold); otherwise every frame it is not lost")
