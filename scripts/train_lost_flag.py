@@ -11,7 +11,8 @@ are left out. For each fold a model is fitted on the other folds and applied to 
 pooled held-out precision and recall are the figures that count, printed beside the
 hysteresis's alone. The model is an L2-regularised logistic regression; its threshold is the
 one with the best F0.5 on the data it is fitted on (a flag a user can trust: precision weighs
-twice recall), and its regularisation (:data:`L2_CHOICES`), or no model at all (threshold 1:
+twice recall), and its regularisation (:data:`L2_CHOICES`) and whether to leave out the scale
+(:data:`OPTIONAL_SIGNALS`), or no model at all (threshold 1:
 the hysteresis alone), is chosen by an inner leave-one-fold-out on the training folds only
 (nested cross-validation, the same F0.5).
 ``--augment K`` adds, to the data each model is fitted on, K runs of every training sequence
@@ -50,6 +51,9 @@ from tosd_track.tracker.tosd_tracker import Tracker
 ROOT = Path(__file__).resolve().parents[1]
 #: regularisation strengths tried (on standardised signals); the inner folds choose
 L2_CHOICES = (0.1, 1.0, 10.0, 100.0)
+#: signals the model may leave out, chosen by the inner folds like the L2: a target may zoom
+#: legitimately, so its scale is evidence of a lost target only where the folds say so
+OPTIONAL_SIGNALS = ((), ("log_scale",))
 BETA = 0.5  # F-beta of the threshold and of the inner choice: precision weighs twice recall
 
 
@@ -109,9 +113,19 @@ def record(seq: Sequence, cache: Path, k: int = 0) -> dict[str, NDArray[np.float
     return out
 
 
-def fit(x: NDArray[np.float64], y: NDArray[np.bool_], l2: float) -> LostModel:
+def fit(
+    x: NDArray[np.float64],
+    y: NDArray[np.bool_],
+    l2: float,
+    without: tuple[str, ...] = (),
+    held: NDArray[np.bool_] | None = None,
+) -> LostModel:
     """L2 logistic regression on standardised ``x`` (Newton steps), its threshold the one with
-    the best F-beta on ``x`` itself."""
+    the best F-beta of the reported flag (the model's or ``held``, the hysteresis's) on ``x``
+    itself; the signals named in ``without`` get weight 0."""
+    held = np.zeros(len(x), bool) if held is None else held
+    x = x.copy()
+    x[:, [SIGNALS.index(name) for name in without]] = 0.0  # a constant: no weight (below)
     mean, scale = x.mean(axis=0), x.std(axis=0)
     scale = np.where(scale > 1e-9, scale, 1.0)
     z = np.c_[np.ones(len(x)), (x - mean) / scale]
@@ -127,11 +141,12 @@ def fit(x: NDArray[np.float64], y: NDArray[np.bool_], l2: float) -> LostModel:
         w -= step
         if np.abs(step).max() < 1e-10:
             break
+    w[1:][scale <= 1e-9] = 0.0  # the regularised weight of a constant is 0 up to round-off
     model = LostModel(tuple(mean), tuple(scale), tuple(w[1:]), float(w[0]), 0.5)
     prob = model.probability(x)
     best_f, best_thr = -1.0, 0.5
     for thr in np.linspace(0.05, 0.95, 91):
-        f = _fbeta(prob > thr, y)
+        f = _fbeta((prob > thr) | held, y)
         if f > best_f + 1e-12:
             best_f, best_thr = f, float(thr)
     return dataclasses.replace(model, threshold=round(best_thr, 2))
@@ -148,32 +163,39 @@ def fit_nested(
     extra: dict[str, list[dict[str, NDArray[np.float64]]]] | None = None,
 ) -> LostModel:
     """A model fitted on ``groups``' sequences (their one-pass ``runs`` and their ``extra``
-    perturbed runs), its L2 chosen by leave-one-group-out on them (judged on the one-pass
-    runs); switched off (threshold 1: the hysteresis alone) where that scores better there."""
+    perturbed runs), its L2 chosen by leave-one-group-out on them (each inner fold judged on
+    all its runs: the one-pass runs of a few folds hold too few failures to choose by);
+    switched off (threshold 1: the hysteresis alone) where that scores better there."""
     extra = extra or {}
-    y = {n: runs[n]["iou"] <= 0 for g in groups for n in g}
-    truth = np.concatenate([y[n] for g in groups for n in g])
 
-    def fitted(names: list[str], l2: float) -> LostModel:
-        train = [runs[n] for n in names] + [r for n in names for r in extra.get(n, [])]
+    def every(names: list[str]) -> list[dict[str, NDArray[np.float64]]]:
+        return [runs[n] for n in names] + [r for n in names for r in extra.get(n, [])]
+
+    def fitted(names: list[str], choice: tuple[float, tuple[str, ...]]) -> LostModel:
+        train = every(names)
         return fit(
             np.concatenate([r["x"] for r in train]),
             np.concatenate([r["iou"] <= 0 for r in train]),
-            l2,
+            *choice,
+            held=np.concatenate([r["held"] > 0 for r in train]),
         )
 
+    judged = every([n for g in groups for n in g])
+    truth = np.concatenate([r["iou"] <= 0 for r in judged])
     # the hysteresis alone is the first choice: the model must beat it to be used
-    held = np.concatenate([runs[n]["held"] > 0 for g in groups for n in g])
-    best: tuple[float, float | None] = (_fbeta(held, truth), None)
-    for l2 in L2_CHOICES:
+    held = np.concatenate([r["held"] > 0 for r in judged])
+    best: tuple[float, tuple[float, tuple[str, ...]] | None] = (_fbeta(held, truth), None)
+    for choice in [(l2, w) for w in OPTIONAL_SIGNALS for l2 in L2_CHOICES]:
         flag = []
         for i, part in enumerate(groups):
-            m = fitted([n for j, g in enumerate(groups) if j != i for n in g], l2)
-            flag += [_flags(m, runs[n]) for n in part]
-        score = _fbeta(np.concatenate(flag), truth)
+            m = fitted([n for j, g in enumerate(groups) if j != i for n in g], choice)
+            flag += [_flags(m, r) for r in every(list(part))]
+        # the same frames in another order: every() of each part, parts in turn
+        order = [r for part in groups for r in every(list(part))]
+        score = _fbeta(np.concatenate(flag), np.concatenate([r["iou"] <= 0 for r in order]))
         if score > best[0] + 1e-12:
-            best = (score, l2)
-    model = fitted([n for g in groups for n in g], best[1] or L2_CHOICES[0])
+            best = (score, choice)
+    model = fitted([n for g in groups for n in g], best[1] or (L2_CHOICES[0], ()))
     return model if best[1] is not None else dataclasses.replace(model, threshold=1.0)
 
 
