@@ -40,7 +40,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tosd_track.datasets import Sequence, load_otb
 from tosd_track.errors import ConfigError
 from tosd_track.evaluation.crossval import Folds, load_folds
-from tosd_track.evaluation.runner import OnePassSchedule, prefetch_frames, run_frames
+from tosd_track.evaluation.runner import (
+    SRE_PERTURBATIONS,
+    OnePassSchedule,
+    prefetch_frames,
+    run_frames,
+    sre_init_boxes,
+)
 from tosd_track.execution.threads import single_thread
 from tosd_track.files.atomic import atomic_write_bytes, atomic_write_text
 from tosd_track.regions.overlap import box_iou
@@ -57,27 +63,20 @@ OPTIONAL_SIGNALS = ((), ("log_scale",))
 BETA = 0.5  # F-beta of the threshold and of the inner choice: precision weighs twice recall
 
 
-#: OTB's spatial robustness (SRE) perturbations of the first box used to make more training
-#: runs (the centre shifted by a tenth of the box along a diagonal, or the box scaled): they
-#: drift where the one-pass run does not, so every fold has failures to learn from. Only
-#: training folds' perturbed runs are fitted on; every figure is on the one-pass runs.
-PERTURBATIONS = (
-    (0.1, 0.1, 1.0),
-    (-0.1, -0.1, 1.0),
-    (0.1, -0.1, 1.0),
-    (0.0, 0.0, 0.8),
-    (0.0, 0.0, 1.2),
-)
+#: the OTB spatial-robustness (SRE) perturbations of the first box (of
+#: :data:`~tosd_track.evaluation.runner.SRE_PERTURBATIONS`) used, in this order, to make more
+#: training runs: they drift where the one-pass run does not, so every fold has failures to
+#: learn from. Only training folds' perturbed runs are fitted on; every figure is on the
+#: one-pass runs.
+PERTURBATIONS = ("shift down-right", "shift up-left", "shift up-right", "scale 0.8", "scale 1.2")
 
 
 def perturbed(box: tuple[float, float, float, float], k: int) -> tuple[float, float, float, float]:
     """The first box under perturbation ``k`` of :data:`PERTURBATIONS` (``k = 0``: as given)."""
     if k == 0:
         return box
-    dx, dy, s = PERTURBATIONS[k - 1]
-    x, y, w, h = box
-    cx, cy = x + w / 2 + dx * w, y + h / 2 + dy * h
-    return (cx - s * w / 2, cy - s * h / 2, s * w, s * h)
+    names = [p[0] for p in SRE_PERTURBATIONS]
+    return sre_init_boxes(box)[names.index(PERTURBATIONS[k - 1])]
 
 
 def record(seq: Sequence, cache: Path, k: int = 0) -> dict[str, NDArray[np.float64]]:

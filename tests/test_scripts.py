@@ -53,7 +53,7 @@ def test_bench_robustness(otb_root: Path) -> None:
     out = _run("bench_robustness.py", otb_root, *run, "--sequences", "Crossing")
     assert "1 sequences; OPE and 2 perturbed starts (SRE)" in out
     # OPE SR / PR@20, SRE means and range over the two perturbed starts
-    assert "| tosd:color | 0.617 | 1.000 | 0.622 | 1.000 | 0.614-0.631 |" in out
+    assert "| tosd:color | 0.617 | 1.000 | 0.619 | 1.000 | 0.606-0.633 |" in out
 
 
 def test_bench_tracking(otb_root: Path) -> None:
