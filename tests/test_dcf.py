@@ -151,3 +151,24 @@ def test_matcher_map_peaks_on_the_moved_target(stride: int, shift: tuple[int, in
     assert r.shape == grey.shape and 0 <= r.min() and r.max() <= 1
     px, py = _peak(r)
     assert abs(px - (70 + shift[0])) <= stride - 1 and abs(py - (60 + shift[1])) <= stride - 1
+
+
+@pytest.mark.parametrize("stride", [1, 2])
+def test_the_scale_test_prefers_the_scale_the_filter_learnt(stride: int) -> None:
+    """SAMF's scale test (``FilterMatcher.centre_response``, the scale search's
+    ``w_scale_filter`` term): the filter answers a crop resampled at the learnt scale more
+    strongly than one zoomed in or out, and the same crop the same way every time."""
+    grey = _texture((121, 141))
+    like = np.full(grey.shape, 0.5, np.float32)
+    win = np.array([70 - 20, 60 - 15, 40, 30], float)  # centred on (70, 60)
+    m = FilterMatcher(grey, like, win, TrackerConfig(template_model="dcf", dcf_stride=stride))
+
+    def crop(zoom: float) -> np.ndarray:  # the target's surroundings, twice its size
+        a = np.array([[zoom, 0, 39.5 - 70 * zoom], [0, zoom, 29.5 - 60 * zoom]])
+        return np.asarray(cv2.warpAffine(grey, a, (80, 60), flags=cv2.INTER_LINEAR))
+
+    flat = np.full((60, 80), 0.5, np.float32)
+    r = {z: m.centre_response(crop(z), flat) for z in (0.8, 0.9, 1.0, 1.1, 1.25)}
+    assert max(r, key=r.__getitem__) == 1.0, r
+    assert r[1.0] > 0.5 and r[0.8] < r[0.9] < r[1.0] > r[1.1] > r[1.25], r
+    assert m.centre_response(crop(1.0), flat) == r[1.0]
