@@ -12,12 +12,13 @@ pooled held-out precision and recall are the figures that count, printed beside 
 hysteresis's alone. The model is an L2-regularised logistic regression; its threshold is the
 one with the best F0.5 on the data it is fitted on (a flag a user can trust: precision weighs
 twice recall), and its regularisation (:data:`L2_CHOICES`) and whether to leave out the scale
-(:data:`OPTIONAL_SIGNALS`), or no model at all (threshold 1:
-the hysteresis alone), is chosen by an inner leave-one-fold-out on the training folds only
-(nested cross-validation, the same F0.5).
+(:data:`OPTIONAL_SIGNALS`), or no model at all (threshold 1: the hysteresis alone), are chosen
+by an inner leave-one-fold-out on the training folds only (nested cross-validation, the same
+F0.5).
 ``--augment K`` adds, to the data each model is fitted on, K runs of every training sequence
 started from a perturbed first box (:data:`PERTURBATIONS`, OTB's SRE): failures beyond the few
-one-pass runs that fail. ``--write`` does the same choice on every fold, fits the model on all of them and writes
+one-pass runs that fail. ``--write`` does the same choice on every fold, fits the model on all
+of them and writes
 ``tosd_track/weights/lost_flag.json`` with the cross-validated figures in its provenance.
 """
 
@@ -124,7 +125,8 @@ def fit(
     itself; the signals named in ``without`` get weight 0."""
     held = np.zeros(len(x), bool) if held is None else held
     x = x.copy()
-    x[:, [SIGNALS.index(name) for name in without]] = 0.0  # a constant: no weight (below)
+    # a constant column: standardised to zeros, its weight stays at its start, 0
+    x[:, [SIGNALS.index(name) for name in without]] = 0.0
     mean, scale = x.mean(axis=0), x.std(axis=0)
     scale = np.where(scale > 1e-9, scale, 1.0)
     z = np.c_[np.ones(len(x)), (x - mean) / scale]
@@ -140,7 +142,6 @@ def fit(
         w -= step
         if np.abs(step).max() < 1e-10:
             break
-    w[1:][scale <= 1e-9] = 0.0  # the regularised weight of a constant is 0 up to round-off
     model = LostModel(tuple(mean), tuple(scale), tuple(w[1:]), float(w[0]), 0.5)
     prob = model.probability(x)
     best_f, best_thr = -1.0, 0.5
@@ -179,7 +180,8 @@ def fit_nested(
             held=np.concatenate([r["held"] > 0 for r in train]),
         )
 
-    judged = every([n for g in groups for n in g])
+    # every run of each inner fold, fold by fold: the frames each choice is judged on
+    judged = [r for part in groups for r in every(list(part))]
     truth = np.concatenate([r["iou"] <= 0 for r in judged])
     # the hysteresis alone is the first choice: the model must beat it to be used
     held = np.concatenate([r["held"] > 0 for r in judged])
@@ -189,9 +191,7 @@ def fit_nested(
         for i, part in enumerate(groups):
             m = fitted([n for j, g in enumerate(groups) if j != i for n in g], choice)
             flag += [_flags(m, r) for r in every(list(part))]
-        # the same frames in another order: every() of each part, parts in turn
-        order = [r for part in groups for r in every(list(part))]
-        score = _fbeta(np.concatenate(flag), np.concatenate([r["iou"] <= 0 for r in order]))
+        score = _fbeta(np.concatenate(flag), truth)
         if score > best[0] + 1e-12:
             best = (score, choice)
     model = fitted([n for g in groups for n in g], best[1] or (L2_CHOICES[0], ()))

@@ -60,12 +60,15 @@ def search_scale(
     ctx = np.concatenate(
         [affine_crop(img, cx, cy, geometry.f / (scale * s), (2 * tw, 2 * th)) for s in factors]
     )
+    # one grey conversion for the template's features and the filter's (per pixel: the same
+    # values as converting each part alone)
+    ctx_grey = np.asarray(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
     # features of the box alone, with the 2-pixel margin their 3x3 filters need (the same
     # values as over the whole context, at a third of the cost; stacked crops do not mix)
     y0, x0 = th // 2 - 2, tw // 2 - 2
     rows = np.concatenate([np.arange(y0, y0 + th + 4) + j * 2 * th for j in range(n)])
-    grey = cv2.cvtColor(ctx[rows, x0 : x0 + tw + 4], cv2.COLOR_BGR2GRAY)
-    f = template.features(np.asarray(grey, dtype=np.uint8)).reshape(-1, n, th + 4, tw + 4)
+    grey = np.ascontiguousarray(ctx_grey[rows, x0 : x0 + tw + 4])
+    f = template.features(grey).reshape(-1, n, th + 4, tw + 4)
     boxes = f[:, :, 2 : 2 + th, 2 : 2 + tw].transpose(1, 0, 2, 3)
     v = zncc(boxes, template.running)
     if cfg.scale_anchor > 0:
@@ -84,12 +87,9 @@ def search_scale(
     if dcf is not None and cfg.w_scale_filter > 0:
         # the filter was learnt on a patch of dcf_padding target sizes; the context crops
         # are twice the target, the filter's padding by default (_patch pads or cuts)
-        ctx_grey = np.asarray(cv2.cvtColor(ctx, cv2.COLOR_BGR2GRAY), dtype=np.uint8)
         r = np.array(
             [
-                dcf.centre_response(
-                    ctx_grey[j * 2 * th : (j + 1) * 2 * th], like[j].astype(np.float32)
-                )
+                dcf.centre_response(ctx_grey[j * 2 * th : (j + 1) * 2 * th], like[j])
                 for j in range(n)
             ]
         )
