@@ -168,7 +168,10 @@ def test_the_scale_test_prefers_the_scale_the_filter_learnt(stride: int) -> None
         return np.asarray(cv2.warpAffine(grey, a, (80, 60), flags=cv2.INTER_LINEAR))
 
     flat = np.full((60, 80), 0.5, np.float32)
-    r = {z: m.centre_response(crop(z), flat) for z in (0.8, 0.9, 1.0, 1.1, 1.25)}
+    zooms = (0.8, 0.9, 1.0, 1.1, 1.25)
+    stack = m.centre_response(np.stack([crop(z) for z in zooms]), np.stack([flat] * 5))
+    r = dict(zip(zooms, stack, strict=True))
     assert max(r, key=r.__getitem__) == 1.0, r
     assert r[1.0] > 0.5 and r[0.8] < r[0.9] < r[1.0] > r[1.1] > r[1.25], r
-    assert m.centre_response(crop(1.0), flat) == r[1.0]
+    # each crop answers as if alone, every time
+    assert m.centre_response(crop(1.0)[None], flat[None])[0] == r[1.0]

@@ -52,28 +52,37 @@ C64 = NDArray[np.complex64]
 def dcf_features(
     grey: NDArray[np.uint8], like: NDArray[np.float32] | None, bins: int = 9, cell: int = 4
 ) -> F32:
-    """Dense HOG-like channels ``(C, H, W)`` at pixel stride of a grey crop.
+    """Dense HOG-like channels ``(C, H, W)`` at pixel stride of a grey crop ``(H, W)``, or
+    ``(N, C, H, W)`` of a stack of crops ``(N, H, W)`` (each crop on its own, as if alone).
 
     ``bins`` unsigned gradient orientations (soft-binned magnitudes summed over a ``cell`` x
     ``cell`` neighbourhood, divided by the gradient energy of the surrounding block and
     truncated at 0.2, as HOG), the grey level centred on 0, and the colour likelihood centred on 0
-    when ``like`` is given. Each value is about in [-0.5, 0.5].
+    when ``like`` (the shape of ``grey``) is given. Each value is about in [-0.5, 0.5].
     """
-    g = grey.astype(np.float32) / 255.0
-    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=1)
-    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1)
-    mag, ang = cv2.cartToPolar(gx, gy)
+    stack = grey.ndim == 3
+    greys = grey if stack else grey[None]
+    g = greys.astype(np.float32) / 255.0
+    # the gradients of each crop alone (a 3-pixel filter would mix stacked crops' edges)
+    gx = np.stack([cv2.Sobel(c, cv2.CV_32F, 1, 0, ksize=1) for c in g])
+    gy = np.stack([cv2.Sobel(c, cv2.CV_32F, 0, 1, ksize=1) for c in g])
+    mag, ang = cv2.cartToPolar(gx.reshape(-1, gx.shape[-1]), gy.reshape(-1, gy.shape[-1]))
+    mag, ang = mag.reshape(g.shape)[:, None], ang.reshape(g.shape)[:, None]
     pos = (ang % np.pi) * (bins / np.pi)  # orientation in [0, bins)
-    d = np.abs(pos[None] - np.arange(bins, dtype=np.float32)[:, None, None])
+    d = np.abs(pos - np.arange(bins, dtype=np.float32)[:, None, None])
     d = np.minimum(d, bins - d)  # circular distance to each bin centre
-    hist = np.clip(1 - d, 0, 1) * mag[None]
-    hist = uniform_filter(hist, size=(1, cell, cell), mode="nearest")
-    energy = uniform_filter(np.sum(hist * hist, axis=0), size=2 * cell, mode="nearest")
-    hog = np.minimum(hist / np.sqrt(bins * energy + 1e-4), 0.2) * 2.5
-    chans = [hog, (g - 0.5)[None]]
+    hist = np.clip(1 - d, 0, 1) * mag
+    hist = uniform_filter(hist, size=(1, 1, cell, cell), mode="nearest")
+    energy = uniform_filter(
+        np.sum(hist * hist, axis=1), size=(1, 2 * cell, 2 * cell), mode="nearest"
+    )
+    hog = np.minimum(hist / np.sqrt(bins * energy[:, None] + 1e-4), 0.2) * 2.5
+    chans = [hog, (g - 0.5)[:, None]]
     if like is not None:
-        chans.append((like.astype(np.float32) - 0.5)[None])
-    return np.ascontiguousarray(np.concatenate(chans), dtype=np.float32)
+        likes = like if stack else like[None]
+        chans.append((likes.astype(np.float32) - 0.5)[:, None])
+    out = np.ascontiguousarray(np.concatenate(chans, axis=1), dtype=np.float32)
+    return out if stack else out[0]
 
 
 def gaussian_label(shape: tuple[int, ...], sigma: float) -> NDArray[np.float64]:
@@ -88,15 +97,16 @@ def _hann(n: int) -> NDArray[np.float64]:
 
 
 def _patch(feats: F32, cx: float, cy: float, w: int, h: int) -> F32:
-    """The ``(C, h, w)`` patch of ``feats`` centred on ``(cx, cy)``, its border replicated
-    where it leaves the crop."""
+    """The ``(..., h, w)`` patch of ``feats`` ``(..., H, W)`` centred on ``(cx, cy)``, its
+    border replicated where it leaves the crop."""
     x0, y0 = int(round(cx - (w - 1) / 2)), int(round(cy - (h - 1) / 2))
-    _, hc, wc = feats.shape
-    pad = ((0, 0), (max(-y0, 0), max(y0 + h - hc, 0)), (max(-x0, 0), max(x0 + w - wc, 0)))
+    hc, wc = feats.shape[-2:]
+    lead = ((0, 0),) * (feats.ndim - 2)
+    pad = (*lead, (max(-y0, 0), max(y0 + h - hc, 0)), (max(-x0, 0), max(x0 + w - wc, 0)))
     if any(p != (0, 0) for p in pad):
         feats = np.pad(feats, pad, mode="edge")
-        x0, y0 = x0 + pad[2][0], y0 + pad[1][0]
-    return feats[:, y0 : y0 + h, x0 : x0 + w]
+        x0, y0 = x0 + pad[-1][0], y0 + pad[-2][0]
+    return feats[..., y0 : y0 + h, x0 : x0 + w]
 
 
 class CorrelationFilter:
@@ -307,27 +317,35 @@ class FilterMatcher:
 
     def centre_response(
         self, grey: NDArray[np.uint8], like: NDArray[np.float32], reach: int = 1
-    ) -> float:
-        """The filter's response to a crop centred on the target (a scale hypothesis: the
-        frame resampled at that scale around the located centre), the best within ``reach``
-        grid cells of the centre: SAMF's scale test."""
+    ) -> NDArray[np.float64]:
+        """The filter's response to crops ``(N, H, W)`` centred on the target (scale
+        hypotheses: the frame resampled at each scale around the located centre), each the best
+        within ``reach`` grid cells of the centre: SAMF's scale test, ``(N,)``."""
         feats = self._grid_channels(grey, like)
         f = self.filter
-        _, hc, wc = feats.shape
-        patch = _patch(feats, (wc - 1) / 2, (hc - 1) / 2, f.pw + 2 * reach, f.ph + 2 * reach)
-        # (2 reach + 1)^2 dot products: a few microseconds each, where matchTemplate's
-        # transform costs more than the whole patch
-        r = [
-            np.vdot(patch[:, dy : dy + f.ph, dx : dx + f.pw], f.spatial)
-            for dy in range(2 * reach + 1)
-            for dx in range(2 * reach + 1)
-        ]
-        return float(np.max(r))
+        hc, wc = feats.shape[-2:]
+        patches = _patch(feats, (wc - 1) / 2, (hc - 1) / 2, f.pw + 2 * reach, f.ph + 2 * reach)
+        out = np.empty(len(feats))
+        for j, patch in enumerate(patches):
+            # (2 reach + 1)^2 dot products: a few microseconds each, where matchTemplate's
+            # transform costs more than the whole patch
+            out[j] = max(
+                np.vdot(patch[:, dy : dy + f.ph, dx : dx + f.pw], f.spatial)
+                for dy in range(2 * reach + 1)
+                for dx in range(2 * reach + 1)
+            )
+        return out
 
     def _grid_channels(self, grey: NDArray[np.uint8], like: NDArray[np.float32]) -> F32:
+        """:func:`dcf_features` of a crop ``(H, W)`` or a stack of crops ``(N, H, W)`` on the
+        filter's grid (each crop halved alone when ``dcf_stride = 2``)."""
         if self.stride == 2:
-            grey = np.asarray(cv2.pyrDown(grey), dtype=np.uint8)
-            like = np.asarray(cv2.pyrDown(like), dtype=np.float32)
+            if grey.ndim == 3:
+                grey = np.stack([cv2.pyrDown(c) for c in grey]).astype(np.uint8, copy=False)
+                like = np.stack([cv2.pyrDown(c) for c in like]).astype(np.float32, copy=False)
+            else:
+                grey = np.asarray(cv2.pyrDown(grey), dtype=np.uint8)
+                like = np.asarray(cv2.pyrDown(like), dtype=np.float32)
         return dcf_features(grey, like if self.colour else None, cell=4 // self.stride)
 
     def response_map(self, feats: F32) -> F32:

@@ -87,12 +87,7 @@ def search_scale(
     if dcf is not None and cfg.w_scale_filter > 0:
         # the filter was learnt on a patch of dcf_padding target sizes; the context crops
         # are twice the target, the filter's padding by default (_patch pads or cuts)
-        r = np.array(
-            [
-                dcf.centre_response(ctx_grey[j * 2 * th : (j + 1) * 2 * th], like[j])
-                for j in range(n)
-            ]
-        )
+        r = dcf.centre_response(ctx_grey.reshape(n, 2 * th, 2 * tw), like)
         value = value + cfg.w_scale_filter * r
         total_w += cfg.w_scale_filter
     value = value / total_w * cfg.scale_penalty ** np.abs(steps)
