@@ -66,10 +66,13 @@ class SingleTracker(Protocol):
 
 
 def prefetch_frames(seq: Sequence, depth: int = 4) -> Generator[NDArray[np.uint8], None, None]:
-    """The sequence's frames, decoded ``depth`` ahead on a thread.
+    """The sequence's frames, decoded ``depth`` ahead on a thread: for untimed runs (the
+    lost-flag scripts), where decoding may overlap the tracker's work.
 
     OpenCV releases the GIL while it decodes, so decoding overlaps the tracker's work instead of
-    adding to it; at most ``depth`` decoded frames wait in memory. A decoding error is re-raised
+    adding to it; at most ``depth`` decoded frames wait in memory. The timed runs
+    (:func:`run_ope`, :func:`run_supervised`) do not use it: taking the GIL back from the
+    decoding thread delays the tracker by about a millisecond a frame, counted as its time. A decoding error is re-raised
     here, at the frame it belongs to. Closing the iterator early (``contextlib.closing``; a
     break, an error, Ctrl-C) stops the thread and waits for it: a daemon thread still inside
     OpenCV when the interpreter exits is unwound through C++ frames, and the process aborts
@@ -208,9 +211,10 @@ class SupervisedSchedule:
 def _run_sequence(
     tracker: SingleTracker, seq: Sequence, schedule: Schedule
 ) -> Generator[Step, None, None]:
-    # closed at once on an error, so that the decoding thread stops with the run
-    with closing(prefetch_frames(seq)) as frames:
-        yield from run_frames(tracker, frames, schedule)
+    # decoded here, between the timed calls (got10k's loop): a decoding thread would take
+    # the interpreter's lock from the tracker mid-frame, and its wait would count as
+    # tracking time (about 1 ms a frame here, 5-15 % of ours)
+    yield from run_frames(tracker, seq.iter_frames(), schedule)
 
 
 def run_ope(
