@@ -175,3 +175,36 @@ def test_the_scale_test_prefers_the_scale_the_filter_learnt(stride: int) -> None
     assert r[1.0] > 0.5 and r[0.8] < r[0.9] < r[1.0] > r[1.1] > r[1.25], r
     # each crop answers as if alone, every time
     assert m.centre_response(crop(1.0)[None], flat[None])[0] == r[1.0]
+
+
+@pytest.mark.parametrize("crop", [(30, 24), (9, 40), (61, 61)])
+def test_the_response_at_each_position_is_the_windowed_patch_there(crop: tuple[int, int]) -> None:
+    """``CorrelationFilter.response`` (one FFT over the crop, the smallest size that wraps
+    nothing onto it) equals the spatial filter's dot product with the patch centred at each
+    position, zeros beyond the crop: the crop's edges and corners included."""
+    rng = np.random.default_rng(5)
+    feats = rng.standard_normal((3, 40, 50)).astype(np.float32)
+    flt = CorrelationFilter(feats, (25.0, 20.0), (9, 7))
+    hc, wc = crop
+    z = rng.standard_normal((3, hc, wc)).astype(np.float32)
+    r = flt.response(z)
+    assert r.shape == crop
+    ph, pw = flt.ph, flt.pw
+    padded = np.pad(z, ((0, 0), (ph // 2, ph // 2), (pw // 2, pw // 2)))
+    for y, x in [(0, 0), (hc - 1, wc - 1), (0, wc - 1), (hc // 2, wc // 3), (hc - 1, 0)]:
+        direct = float(np.sum(padded[:, y : y + ph, x : x + pw] * flt.spatial))
+        assert r[y, x] == pytest.approx(direct, rel=1e-4, abs=1e-4), (y, x)
+
+
+def test_the_box_mean_is_scipys_uniform_filter() -> None:
+    """The features' cell sums (OpenCV's box filter over planes as channels, in chunks of
+    128) are scipy's ``uniform_filter`` over the last two axes (mode ``nearest``)."""
+    from scipy.ndimage import uniform_filter
+
+    from tosd_track.tracker.dcf import _box_mean
+
+    rng = np.random.default_rng(2)
+    for shape, k in [((9, 31, 20), 2), ((2, 9, 17, 40), 4), ((300, 5, 6), 8), ((1, 1, 7), 2)]:
+        a = rng.random(shape).astype(np.float32)
+        ref = uniform_filter(a, size=(1,) * (a.ndim - 2) + (k, k), mode="nearest")
+        np.testing.assert_allclose(_box_mean(a, k), ref, atol=1e-6)
