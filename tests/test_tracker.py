@@ -275,25 +275,6 @@ def test_lost_flag_hysteresis() -> None:
     assert s.n_lost == 0 and s.learns(0.55) and not s.learns(0.54)
 
 
-def test_a_steady_match_takes_a_lost_target_back_at_the_lost_bar() -> None:
-    from tosd_track.tracker.state import TargetState
-
-    s = TargetState(lost_threshold=0.45, update_threshold=0.55, steady_frames=3)
-    # lost at 0.40; then matches at 0.50 (above the lost bar, under the update bar): taken
-    # back on the third that stayed put, not before; one that moved starts the count again
-    steady = [True, True, False, True, True, True]
-    got = [s.judge(0.4)] + [s.judge(0.5, st) for st in steady]
-    assert got == [True, True, True, True, True, True, False], got
-    assert s.n_lost == 0 and s.n_steady == 0
-    # a steady match under the lost bar is no evidence
-    s.judge(0.4)
-    assert all(s.judge(0.44, True) for _ in range(5))
-    # off (0): the hysteresis alone
-    off = TargetState(lost_threshold=0.45, update_threshold=0.55)
-    off.judge(0.4)
-    assert all(off.judge(0.5, True) for _ in range(10))
-
-
 def test_largest_allowed_box_is_bounded_by_the_frame() -> None:
     # a box four frames across: every buffer (the mask included) stays frame-sized
     frames, _ = _scene(3)

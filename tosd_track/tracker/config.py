@@ -318,7 +318,6 @@ class TrackerConfig:
     lost_ratio: float = _key(0.75, "lost below min(lost_threshold, this x the running mean score)", *UNIT)
     update_ratio: float = _key(0.9, "learn and take back at min(update_threshold, this x the running mean)", *UNIT)
     level_lr: float = _key(0.05, "rate of the running mean score; 0: absolute thresholds (Car4 0.46 -> 0.86 SR)", *UNIT)
-    steady_frames: int = _key(0, "a lost target is also taken back by a match at least the lost bar that stays put (within a quarter of a target size of the last frame's best match, the local search's) this many lost frames in a row: a target whose look changed while it was lost (its match never reaches the update bar again); 0: never", 0, 1000)
     redetect_after: int = _key(5, "frames lost before the whole frame is searched too (0: never)", 0, 1000000)
     redetect_tiles: int = _key(1, "tiles of the full-frame search per lost frame, each the widest gate: a lost frame costs at most 1 + this many widest gates", 0, 16)
     # fmt: on

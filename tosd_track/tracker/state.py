@@ -21,11 +21,6 @@ class TargetState:
     declared lost for good the first time its score dips (its lost state would never end: a
     lost target's models do not learn, so its score only falls). With ``level_lr = 0`` the bars
     are the absolute thresholds.
-
-    With ``steady_frames`` a lost target is also taken back at the lost bar by a match that
-    stayed put (``steady``: the caller's judgement of the match's position) that many lost
-    frames in a row: the target's look changed while it was lost, and its match will not reach
-    the update bar again, while a false match in a wide gate wanders from frame to frame.
     """
 
     def __init__(
@@ -35,15 +30,12 @@ class TargetState:
         lost_ratio: float = 1.0,
         update_ratio: float = 1.0,
         level_lr: float = 0.0,
-        steady_frames: int = 0,
     ) -> None:
         self.lost_threshold = lost_threshold
         self.update_threshold = update_threshold
         self.lost_ratio, self.update_ratio, self.level_lr = lost_ratio, update_ratio, level_lr
         self.level: float | None = None  # running mean confidence of found frames
         self.n_lost = 0  # consecutive frames lost
-        self.steady_frames = steady_frames
-        self.n_steady = 0  # consecutive lost frames whose match stayed put above the lost bar
 
     def _bar(self, threshold: float, ratio: float) -> float:
         if self.level_lr <= 0 or self.level is None:
@@ -60,21 +52,15 @@ class TargetState:
         """The confidence a frame needs to teach the models or to take a lost target back."""
         return self._bar(self.update_threshold, self.update_ratio)
 
-    def judge(self, confidence: float, steady: bool = False) -> bool:
-        """Record this frame's confidence (``steady``: its match stayed where the last frame's
-        was); True if the target is lost in it."""
+    def judge(self, confidence: float) -> bool:
+        """Record this frame's confidence; True if the target is lost in it."""
         if self.level is None:
             self.level = max(confidence, self.lost_threshold)
         bar = self.lost_bar if self.n_lost == 0 else self.update_bar
-        if self.n_lost > 0 and self.steady_frames > 0:
-            keeps = steady and confidence >= self.lost_bar
-            self.n_steady = self.n_steady + 1 if keeps else 0
-            if self.n_steady >= self.steady_frames:
-                bar = self.lost_bar
         if confidence < bar:
             self.n_lost += 1
             return True
-        self.n_lost = self.n_steady = 0
+        self.n_lost = 0
         self.level += self.level_lr * (confidence - self.level)
         return False
 

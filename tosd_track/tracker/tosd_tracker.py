@@ -101,7 +101,6 @@ class _Target:
     redetector: Redetector
     scale: float = 1.0  # the box is ``scale`` times the first one
     n_flagged: int = 0  # consecutive frames the lost model flagged
-    last_match: tuple[float, float] | None = None  # frame px of the last frame's best match
 
 
 def _new_target(
@@ -151,12 +150,7 @@ def _new_target(
         weighted=cfg.descriptor == "handcrafted",
     )
     state = TargetState(
-        cfg.lost_threshold,
-        cfg.update_threshold,
-        cfg.lost_ratio,
-        cfg.update_ratio,
-        cfg.level_lr,
-        cfg.steady_frames,
+        cfg.lost_threshold, cfg.update_threshold, cfg.lost_ratio, cfg.update_ratio, cfg.level_lr
     )
     matcher = Matcher(cfg, geo, grey_image, segmenter, describer)
     return _Target(
@@ -262,9 +256,8 @@ class Tracker:
             cand, centre = far
         conf, best = cand.confidence, cand.best
         level = t.state.level
+        held = t.state.judge(conf)
         cx, cy = t.geometry.to_frame(cand.found[best], cand.crop_shape, *centre, t.scale)
-        held = t.state.judge(conf, far is None and self._steady(t, cx, cy))
-        t.last_match = (cx, cy)
         signals = self._signals(t, cand, level, math.hypot(cx - pcx, cy - pcy), held)
         if held:
             return TrackResult(predicted, conf, True, predicted, signals=signals)
@@ -305,16 +298,6 @@ class Tracker:
             t.scale,
             held,
         )
-
-    @staticmethod
-    def _steady(t: _Target, cx: float, cy: float) -> bool:
-        """Whether this frame's best match ``(cx, cy)`` (frame px) lies within a quarter of a
-        target size of the last frame's (a look-alike in a wide gate rarely stays put)."""
-        if t.last_match is None:
-            return False
-        w0, h0 = t.geometry.size0
-        reach = 0.25 * math.sqrt(w0 * h0) * t.scale
-        return math.hypot(cx - t.last_match[0], cy - t.last_match[1]) <= reach
 
     def _gate(self, t: _Target, predicted: Box) -> float:
         """The search region's size in target sizes: wider while lost or uncertain."""
