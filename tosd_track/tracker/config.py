@@ -311,7 +311,7 @@ class TrackerConfig:
     template_lr: float = _key(0.015, "learning rate of the running template and descriptors", *UNIT)
     update_threshold: float = _key(0.55, "models learn from frames scored at least this; a lost target is taken back at it", *UNIT)
     lost_threshold: float = _key(0.45, "below this score the target is lost", *UNIT)
-    lost_flag: Literal["learned", "hysteresis"] = _key("learned", "the reported lost flag: the hysteresis below, or also a logistic model of the match signals (tracker/lost.py, weights/lost_flag.json from scripts/train_lost_flag.py); the boxes are the same either way")
+    lost_flag: Literal["learned", "hysteresis"] = _key("learned", "the reported lost flag: the match under the lost bar (lost_threshold, lost_ratio; a target the hysteresis holds on a match between the bars is not reported lost), or also a logistic model of the match signals (tracker/lost.py, weights/lost_flag.json from scripts/train_lost_flag.py); the boxes are the same either way")
     lost_weights: Path | None = _key(None, "the lost-flag model (JSON written by scripts/train_lost_flag.py); unset: the shipped tosd_track/weights/lost_flag.json")  # noqa: RUF009
     lost_feedback: bool = _key(False, "frames the lost model flags teach the models nothing, and redetect_after of them start the full-frame search as held-lost frames do (lost_flag = \"learned\")")
     lost_growth: float = _key(0.25, "gate growth per lost frame (fraction of search_factor)", 0, 10)

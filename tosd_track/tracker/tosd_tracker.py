@@ -54,7 +54,10 @@ class TrackResult:
     Attributes:
         box: ``(x, y, w, h)`` float pixels, 0-based.
         score: match confidence in [0, 1].
-        lost: True when no candidate matched well enough (the box is then the prediction).
+        lost: True when no candidate reaches the lost bar (the box is then the prediction),
+            or when the lost model (``lost_flag = "learned"``) says the box has lost the
+            target. A target the hysteresis holds on a match between the bars (not yet good
+            enough to be taken back) keeps the prediction as its box and is not reported lost.
         predicted_box: the Kalman prediction the search was gated on.
         mask: the chosen candidate's object mask over the part of ``box`` (rounded to whole
             pixels) inside the frame (``mask_offset`` is its top-left corner in the frame), or
@@ -259,9 +262,14 @@ class Tracker:
         held = t.state.judge(conf)
         cx, cy = t.geometry.to_frame(cand.found[best], cand.crop_shape, *centre, t.scale)
         signals = self._signals(t, cand, level, math.hypot(cx - pcx, cy - pcy), held)
-        if held:
-            return TrackResult(predicted, conf, True, predicted, signals=signals)
         flagged = self.lost_model is not None and self.lost_model.is_lost(signals)
+        if held:
+            # held until a match good enough to learn from, but reported lost only while no
+            # match reaches the lost bar (or the lost model says so): a match between the bars
+            # is the target seen doubtfully, and the prediction box still covers it (OTB
+            # Diving, Freeman1, Girl: long holds at IoU 0.2-0.6)
+            lost = flagged or conf < t.state.lost_bar
+            return TrackResult(predicted, conf, lost, predicted, signals=signals)
         t.n_flagged = t.n_flagged + 1 if flagged else 0
         if far is not None:
             t.motion.restart(cx, cy)
