@@ -72,11 +72,11 @@ def prefetch_frames(seq: Sequence, depth: int = 4) -> Generator[NDArray[np.uint8
     OpenCV releases the GIL while it decodes, so decoding overlaps the tracker's work instead of
     adding to it; at most ``depth`` decoded frames wait in memory. The timed runs
     (:func:`run_ope`, :func:`run_supervised`) do not use it: taking the GIL back from the
-    decoding thread delays the tracker by about a millisecond a frame, counted as its time. A decoding error is re-raised
-    here, at the frame it belongs to. Closing the iterator early (``contextlib.closing``; a
-    break, an error, Ctrl-C) stops the thread and waits for it: a daemon thread still inside
-    OpenCV when the interpreter exits is unwound through C++ frames, and the process aborts
-    (SIGABRT) instead of exiting cleanly.
+    decoding thread delays the tracker by about a millisecond a frame, counted as its time.
+    A decoding error is re-raised here, at the frame it belongs to. Closing the iterator early
+    (``contextlib.closing``; a break, an error, Ctrl-C) stops the thread and waits for it: a
+    daemon thread still inside OpenCV when the interpreter exits is unwound through C++ frames,
+    and the process aborts (SIGABRT) instead of exiting cleanly.
     """
     q: queue.Queue[tuple[str, Any]] = queue.Queue(maxsize=depth)
     stop = threading.Event()
