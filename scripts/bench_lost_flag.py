@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +27,7 @@ from numpy.typing import NDArray
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tosd_track.datasets import Sequence, load_otb, select_sequences
-from tosd_track.evaluation.runner import OnePassSchedule, prefetch_frames, run_frames
+from tosd_track.evaluation.runner import OnePassSchedule, run_frames
 from tosd_track.execution.threads import single_thread
 from tosd_track.regions.overlap import box_iou
 from tosd_track.registry import make_tracker
@@ -48,15 +47,16 @@ def run_lost(tracker_name: str, seq: Sequence) -> LostRun:
     tracker = make_tracker(tracker_name)
     assert seq.init_box is not None
     lost, iou, secs = [], [], []
-    with closing(prefetch_frames(seq)) as frames:
-        for step in run_frames(tracker, frames, OnePassSchedule(seq.init_box)):
-            gt = seq.boxes[step.index]
-            if step.result is None or not (np.isfinite(gt).all() and gt[2] > 0 and gt[3] > 0):
-                continue
-            box = np.asarray(step.result.box, dtype=np.float64)
-            lost.append(bool(getattr(step.result, "lost", False)))
-            iou.append(float(box_iou(box[None], gt[None])[0]))
-            secs.append(step.seconds)
+    # decoded between the timed calls, as the benchmark runs do (a decoding thread's wait
+    # for the interpreter's lock would count in the cost columns)
+    for step in run_frames(tracker, seq.iter_frames(), OnePassSchedule(seq.init_box)):
+        gt = seq.boxes[step.index]
+        if step.result is None or not (np.isfinite(gt).all() and gt[2] > 0 and gt[3] > 0):
+            continue
+        box = np.asarray(step.result.box, dtype=np.float64)
+        lost.append(bool(getattr(step.result, "lost", False)))
+        iou.append(float(box_iou(box[None], gt[None])[0]))
+        secs.append(step.seconds)
     return LostRun(np.array(lost, bool), np.array(iou), np.array(secs))
 
 

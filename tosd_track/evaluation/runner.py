@@ -66,12 +66,12 @@ class SingleTracker(Protocol):
 
 
 def prefetch_frames(seq: Sequence, depth: int = 4) -> Generator[NDArray[np.uint8], None, None]:
-    """The sequence's frames, decoded ``depth`` ahead on a thread: for untimed runs (the
-    lost-flag scripts), where decoding may overlap the tracker's work.
+    """The sequence's frames, decoded ``depth`` ahead on a thread: for untimed runs (the lost
+    flag's training), where decoding may overlap the tracker's work.
 
     OpenCV releases the GIL while it decodes, so decoding overlaps the tracker's work instead of
     adding to it; at most ``depth`` decoded frames wait in memory. The timed runs
-    (:func:`run_ope`, :func:`run_supervised`) do not use it: taking the GIL back from the
+    (:func:`run_ope`, :func:`run_supervised`, ``scripts/bench_lost_flag.py``) do not use it: taking the GIL back from the
     decoding thread delays the tracker by about a millisecond a frame, counted as its time.
     A decoding error is re-raised here, at the frame it belongs to. Closing the iterator early
     (``contextlib.closing``; a break, an error, Ctrl-C) stops the thread and waits for it: a
